@@ -1,0 +1,1 @@
+"""panosuncg.bench (see its modules)."""

@@ -1,0 +1,17 @@
+"""CLI: `panosuncg score` (filled in by its stage)."""
+
+from __future__ import annotations
+
+import click
+
+from panosuncg.errors import PanosuncgError
+
+
+@click.command("score", context_settings={"ignore_unknown_options": True})
+@click.argument("args", nargs=-1, type=click.UNPROCESSED)
+def command(args: tuple[str, ...]) -> None:
+    """Not implemented yet."""
+    raise PanosuncgError("'panosuncg score' is not implemented yet")
+
+
+COMMANDS = [command]

@@ -1,0 +1,1 @@
+"""panosuncg.data (see its modules)."""

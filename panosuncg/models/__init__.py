@@ -1,0 +1,1 @@
+"""panosuncg.models (see its modules)."""

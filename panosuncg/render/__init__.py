@@ -1,0 +1,1 @@
+"""panosuncg.render (see its modules)."""

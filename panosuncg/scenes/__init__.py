@@ -1,0 +1,1 @@
+"""panosuncg.scenes (see its modules)."""

@@ -1,0 +1,1 @@
+"""panosuncg.trajectories (see its modules)."""
