@@ -1,0 +1,290 @@
+"""Per-frame rendering: RGB (path tracer + optional OIDN) and the geometry passes.
+
+A :class:`FrameRenderer` loads one Mitsuba scene with a panoramic sensor
+(:mod:`panosuncg.render.sensors`) once, then renders any number of poses. Between
+frames only opaque Dr.Jit variables change (pose, seed), so every kernel compiled for
+the first frame is reused (see :meth:`FrameRenderer.render` and tests).
+
+Geometry passes trace exactly one ray per pixel centre (no jitter, no filter), so depth
+is never averaged across an edge (no flying pixels):
+
+- ``depth``: range along the unit ray, float32 metres, 0 where the ray escapes (SPEC 4);
+- ``normal``: geometric unit normal of the hit triangle in the camera frame (OpenCV),
+  flipped to face the camera, 0 where the ray escapes;
+- ``semantic`` / ``instance``: uint16 labels of the hit shape, 0 where the ray escapes.
+
+Arrays are ``[H, W, ...]`` for equirect frames and ``[6, w, w, ...]`` for cubemaps
+(faces in the paper's order back, down, front, left, right, up).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from panosuncg._mitsuba import mitsuba
+from panosuncg.errors import PanosuncgError
+from panosuncg.render.sensors import MODES, sensor_dict
+
+MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
+GEOMETRY = ("depth", "normal", "semantic", "instance")
+_QUALITY = {"fast": 4, "balanced": 5, "high": 6}
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """How frames are rendered.
+
+    Attributes:
+        height: equirect height H (width 2H); cube faces are ``H // 2`` square.
+        camera: "equirect" or "cubemap".
+        spp: path-tracer samples per pixel (RGB only; geometry uses one centre ray).
+        max_depth: path length limit of the path tracer (Mitsuba's ``max_depth``;
+            2 = direct light only).
+        denoise: run Intel Open Image Denoise with albedo and normal guides.
+        denoise_quality: OIDN quality, "fast", "balanced" or "high".
+        modalities: which of ``MODALITIES`` to produce.
+        rgb_exr: also keep linear RGB (float32) in the frame as ``rgb_linear``.
+    """
+
+    height: int = 512
+    camera: str = "equirect"
+    spp: int = 16
+    max_depth: int = 4
+    denoise: bool = True
+    denoise_quality: str = "fast"
+    modalities: tuple[str, ...] = MODALITIES
+    rgb_exr: bool = False
+
+    def __post_init__(self):
+        if self.camera not in MODES:
+            raise PanosuncgError(f"camera must be one of {MODES}, got {self.camera!r}")
+        if self.height < 2 or self.height % 2:
+            raise PanosuncgError(f"height must be an even number >= 2, got {self.height}")
+        if self.spp < 1 or self.max_depth < 1:
+            raise PanosuncgError("spp and max_depth must be >= 1")
+        if self.denoise_quality not in _QUALITY:
+            raise PanosuncgError(f"denoise_quality must be one of {sorted(_QUALITY)}, got {self.denoise_quality!r}")
+        bad = [m for m in self.modalities if m not in MODALITIES]
+        if bad or not self.modalities:
+            raise PanosuncgError(f"unknown modalities {bad}; choose from {MODALITIES}")
+
+    @property
+    def film_size(self) -> tuple[int, int]:
+        """(film height, film width) in pixels."""
+        if self.camera == "equirect":
+            return self.height, 2 * self.height
+        w = self.height // 2
+        return w, 6 * w
+
+
+class Denoiser:
+    """Intel Open Image Denoise RT filter on the CPU, reused across frames.
+
+    Args:
+        quality: "fast", "balanced" or "high".
+        threads: OIDN worker threads (None: all cores).
+    """
+
+    def __init__(self, quality: str = "fast", threads: int | None = None):
+        import pyoidn
+
+        self._oidn = pyoidn
+        self.device = pyoidn.Device()
+        if threads:
+            self.device.set_int("numThreads", int(threads))
+        self.device.commit()
+        self.filter = pyoidn.Filter(self.device, pyoidn.OIDN_FILTER_TYPE_RT)
+        self.quality = _QUALITY[quality]
+
+    def __call__(self, color: np.ndarray, albedo: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """Denoise linear HDR ``color`` [H, W, 3] with noise-free guides of the same shape."""
+        fmt = self._oidn.OIDN_FORMAT_FLOAT3
+        color, albedo, normal = (np.ascontiguousarray(a, dtype=np.float32) for a in (color, albedo, normal))
+        out = np.empty_like(color)
+        f = self.filter
+        f.set_image("color", color, fmt)
+        f.set_image("albedo", albedo, fmt)
+        f.set_image("normal", normal, fmt)
+        f.set_image("output", out, fmt)
+        f.set_bool("hdr", True)
+        f.set_bool("cleanAux", True)
+        f.set_quality(self.quality)
+        f.commit()
+        f.execute()
+        err = self.device.get_error()
+        if err:
+            raise PanosuncgError(f"denoising failed: {err}")
+        return out
+
+
+def strip_to_faces(a: np.ndarray) -> np.ndarray:
+    """Cubemap film strip [w, 6w, ...] -> faces [6, w, w, ...] (paper order)."""
+    w = a.shape[0]
+    return np.moveaxis(a.reshape(w, 6, w, *a.shape[2:]), 1, 0)
+
+
+def faces_to_strip(a: np.ndarray) -> np.ndarray:
+    """Faces [6, w, w, ...] -> strip [w, 6w, ...], the layout of cubemap files."""
+    w = a.shape[1]
+    return np.moveaxis(a, 0, 1).reshape(w, 6 * w, *a.shape[3:])
+
+
+def frame_seed(base: int, index: int) -> int:
+    """Sampler seed of frame ``index`` in a trajectory with seed ``base`` (uint32)."""
+    return (int(base) * 1_000_003 + int(index) * 7_919 + 1) % (1 << 32)
+
+
+class FrameRenderer:
+    """Render frames of one Mitsuba scene from many camera poses.
+
+    Args:
+        scene_dict: ``mi.load_dict`` scene without sensor or integrator (shapes,
+            materials, emitters); keys of shapes are their ids.
+        shape_labels: ``{shape id: (semantic, instance)}``; unlisted shapes get 0, 0.
+        settings: :class:`RenderSettings`.
+        threads: OIDN threads (Dr.Jit threads are per process, see
+            :func:`panosuncg.render.build.configure_threads`).
+    """
+
+    def __init__(self, scene_dict: Mapping, shape_labels: Mapping[str, tuple[int, int]],
+                 settings: RenderSettings = RenderSettings(), threads: int | None = None):
+        mi = self.mi = mitsuba()
+        import drjit as dr
+
+        self.dr = dr
+        self.settings = s = settings
+        d = dict(scene_dict)
+        d.pop("sensor", None)
+        d.pop("integrator", None)
+        d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
+        path = {"type": "path", "max_depth": int(s.max_depth)}
+        if s.denoise and "rgb" in s.modalities:
+            d["integrator"] = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal", "integrator": path}
+        else:
+            d["integrator"] = path
+        try:
+            self.scene = mi.load_dict(d)
+        except Exception as exc:  # noqa: BLE001 - Mitsuba raises RuntimeError with long text
+            raise PanosuncgError(f"Mitsuba could not load the scene: {str(exc).splitlines()[0]}") from None
+        self.sensor = self.scene.sensors()[0]
+        self.denoiser = Denoiser(s.denoise_quality, threads) if s.denoise and "rgb" in s.modalities else None
+
+        # Shape registry id -> labels (registry ids are small integers; 0 = no shape).
+        shapes = self.scene.shapes()
+        ids = np.asarray(dr.reinterpret_array(mi.UInt32, self.scene.shapes_dr()), dtype=np.int64)
+        self._sem = np.zeros(int(ids.max(initial=0)) + 1, np.uint16)
+        self._inst = np.zeros_like(self._sem)
+        for shape, sid in zip(shapes, ids, strict=True):
+            sem, inst = shape_labels.get(shape.id(), (0, 0))
+            if not (0 <= sem < 65536 and 0 <= inst < 65536):
+                raise PanosuncgError(f"shape {shape.id()!r}: labels ({sem}, {inst}) do not fit uint16")
+            self._sem[sid], self._inst[sid] = sem, inst
+
+        fh, fw = s.film_size
+        idx = dr.arange(mi.UInt32, fh * fw)
+        self._pixel_centres = mi.Point2f((mi.Float(idx % fw) + 0.5) / fw, (mi.Float(idx // fw) + 0.5) / fh)
+        dr.eval(self._pixel_centres)
+
+    def _image(self, a: np.ndarray) -> np.ndarray:
+        """Film-layout array [fh, fw, ...] -> frame layout (equirect or cube faces)."""
+        return strip_to_faces(a) if self.settings.camera == "cubemap" else a
+
+    def geometry(self, T_wc: np.ndarray) -> dict[str, np.ndarray]:
+        """Geometry passes for one pose (one ray per pixel centre).
+
+        Args:
+            T_wc: [4, 4] camera-to-world pose (OpenCV camera frame).
+        Returns:
+            ``{"depth": float32 [...], "normal": float32 [..., 3], "semantic": uint16 [...],
+            "instance": uint16 [...]}`` in frame layout.
+        """
+        mi, dr = self.mi, self.dr
+        self.sensor.set_pose(T_wc)
+        p = self._pixel_centres
+        d_local = self.sensor.local_directions(p)
+        ray = mi.Ray3f(self.sensor.origin, dr.normalize(self.sensor.rot @ d_local))
+        si = self.scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
+        valid = si.is_valid()
+        depth = dr.select(valid, si.t, 0.0)
+        n = self.sensor.rot.T @ si.n
+        n = dr.select(dr.dot(n, d_local) > 0, -n, n)
+        n = dr.select(valid, dr.normalize(n), 0.0)
+        sid = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
+        dr.eval(depth, n, sid)
+        fh, fw = self.settings.film_size
+        sid = np.asarray(sid).astype(np.int64).reshape(fh, fw)
+        out = {
+            "depth": np.asarray(depth, dtype=np.float32).reshape(fh, fw),
+            "normal": np.asarray(n, dtype=np.float32).T.reshape(fh, fw, 3).copy(),
+            "semantic": self._sem[sid],
+            "instance": self._inst[sid],
+        }
+        return {k: self._image(v) for k, v in out.items()}
+
+    def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
+        """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
+        mi = self.mi
+        self.sensor.set_pose(T_wc)
+        img = np.asarray(mi.render(self.scene, seed=int(seed), spp=self.settings.spp), dtype=np.float32)
+        color = img[..., :3]
+        if self.denoiser is not None:
+            color = self.denoiser(color, np.clip(img[..., 3:6], 0, 1), img[..., 6:9])
+        return self._image(np.maximum(color, 0.0))
+
+    def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
+        """All requested modalities for one pose.
+
+        Returns:
+            ``{modality: array}`` (see module docstring); ``rgb`` is uint8 sRGB and,
+            with ``rgb_exr``, ``rgb_linear`` is the float32 linear image.
+        """
+        from panosuncg.fileio import linear_to_srgb8
+
+        mods = self.settings.modalities
+        out: dict[str, np.ndarray] = {}
+        if any(m in GEOMETRY for m in mods):
+            geo = self.geometry(T_wc)
+            out.update({m: geo[m] for m in GEOMETRY if m in mods})
+        if "rgb" in mods:
+            lin = self.rgb(T_wc, seed)
+            out["rgb"] = linear_to_srgb8(lin)
+            if self.settings.rgb_exr:
+                out["rgb_linear"] = lin
+        return out
+
+
+def frame_paths(index: int, modalities) -> dict[str, str]:
+    """``{modality: relative path}`` of frame ``index`` (SPEC section 5 names)."""
+    ext = {"rgb": "png", "depth": "exr", "normal": "exr", "semantic": "png", "instance": "png", "rgb_linear": "exr"}
+    return {m: f"{m}/{index:06d}.{ext[m]}" for m in modalities}
+
+
+def write_frame(traj_dir, index: int, frame: Mapping[str, np.ndarray], cubemap: bool = False) -> dict[str, str]:
+    """Write one frame's files atomically under ``traj_dir`` (SPEC section 5).
+
+    With ``cubemap``, frames ([6, w, w, ...]) are written as strips [w, 6w, ...] in face order.
+    Returns ``{modality: relative path}``.
+    """
+    from pathlib import Path
+
+    from panosuncg.fileio import write_depth_exr, write_exr, write_normal_exr, write_png
+
+    traj_dir = Path(traj_dir)
+    paths = frame_paths(index, frame)
+    for m, a in frame.items():
+        a = faces_to_strip(a) if cubemap else a
+        p = traj_dir / paths[m]
+        if m == "rgb":
+            write_png(p, a)
+        elif m == "depth":
+            write_depth_exr(p, a)
+        elif m == "normal":
+            write_normal_exr(p, a)
+        elif m == "rgb_linear":
+            write_exr(p, {"R": a[..., 0], "G": a[..., 1], "B": a[..., 2]})
+        else:
+            write_png(p, a.astype(np.uint16))
+    return paths
