@@ -1,0 +1,5 @@
+"""``python -m panosuncg`` runs the CLI."""
+
+from panosuncg.cli import main
+
+main()
