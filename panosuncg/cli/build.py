@@ -1,17 +1,52 @@
-"""CLI: `panosuncg build` (filled in by its stage)."""
+"""CLI: ``panosuncg build CONFIG --out DATASET [--resume] [--workers N | --scheduler ADDRESS]``."""
 
 from __future__ import annotations
 
 import click
 
-from panosuncg.errors import PanosuncgError
 
+@click.command("build")
+@click.argument("config")
+@click.option("--out", required=True, type=click.Path(file_okay=False), help="Dataset folder (SPEC section 5 layout).")
+@click.option("--resume", is_flag=True, help="Finish an interrupted build (keeps finished files; same manifest).")
+@click.option("--workers", type=click.IntRange(0), default=None,
+              help="Local Dask worker processes (default: one per 2 cores; 0 = no Dask, run here).")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run on an existing Dask cluster, e.g. tcp://host:8786 (workers must see --out).")
+@click.option("--threads", type=click.IntRange(1), default=None, help="Dr.Jit threads per worker (default: cores / workers).")
+def command(config: str, out: str, resume: bool, workers: int | None, scheduler: str | None, threads: int | None) -> None:
+    """Build a dataset from CONFIG: a preset name (tiny, small, panosuncg) or a TOML file."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
-@click.command("build", context_settings={"ignore_unknown_options": True})
-@click.argument("args", nargs=-1, type=click.UNPROCESSED)
-def command(args: tuple[str, ...]) -> None:
-    """Not implemented yet."""
-    raise PanosuncgError("'panosuncg build' is not implemented yet")
+    from panosuncg.errors import PanosuncgError
+    from panosuncg.render.build import build
+    from panosuncg.render.config import load_build_config
+
+    if workers is not None and scheduler is not None:
+        raise PanosuncgError("use either --workers or --scheduler, not both")
+    cfg = load_build_config(config)
+    columns = (TextColumn("frames"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"),
+               TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
+    with Progress(*columns) as bar:
+        task = bar.add_task("build", total=None, rate="")
+
+        def progress(done: int, expected: int) -> None:
+            t = bar.tasks[0]
+            rate = f"{done / t.elapsed:.2f} frames/s" if t.elapsed and done else ""
+            bar.update(task, completed=done, total=expected, rate=rate)
+
+        report = build(cfg, out, resume=resume, workers=workers, scheduler=scheduler, threads=threads,
+                       on_progress=progress)
+    peak = max(report.peak_rss_mib.values(), default=0.0)
+    click.echo(f"built {cfg.name!r}: {report.frames} frames in {report.seconds:.1f} s "
+               f"(peak worker memory {peak:.0f} MiB) -> {report.out}")
 
 
 COMMANDS = [command]

@@ -150,12 +150,12 @@ class FrameRenderer:
     """
 
     def __init__(self, scene_dict: Mapping, shape_labels: Mapping[str, tuple[int, int]],
-                 settings: RenderSettings = RenderSettings(), threads: int | None = None):
+                 settings: RenderSettings | None = None, threads: int | None = None):
         mi = self.mi = mitsuba()
         import drjit as dr
 
         self.dr = dr
-        self.settings = s = settings
+        self.settings = s = settings or RenderSettings()
         d = dict(scene_dict)
         d.pop("sensor", None)
         d.pop("integrator", None)

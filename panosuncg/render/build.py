@@ -1,0 +1,366 @@
+"""``panosuncg build``: scenes -> trajectories -> frames -> ``dataset.json``, on Dask.
+
+Work is cut into idempotent tasks that each skip what is already on disk and return the
+sha256 of the files they own:
+
+1. ``scene``: generate scene ``seed`` and save it into ``scenes/<scene>/`` (staged in
+   ``.staging/`` and renamed into place, so the folder exists only when complete);
+2. ``plan``: plan the scene's trajectories into ``<scene>/<traj>/`` (staged the same way);
+3. ``frames``: render a chunk of a trajectory's frames (each file written atomically).
+
+The driver submits a scene's plan when its scene is done and its frame chunks when the
+plan is done, retries failed tasks (``compute.retries``), keeps going with the rest, and
+writes ``splits/`` and ``dataset.json`` (:mod:`panosuncg.render.manifest`) at the end.
+``--resume`` reruns the same graph: finished files are kept (and re-hashed), missing
+ones are made, and the manifest is identical to an uninterrupted build because every
+output is a pure function of the config (llvm_ad_rgb renders are bit-deterministic).
+
+Execution: ``workers=0`` runs the tasks in this process (no Dask); otherwise an embedded
+``LocalCluster`` of ``workers`` single-task processes whose Dr.Jit pools share the cores
+(``cores // workers`` threads each), or an existing cluster at ``scheduler`` (every
+worker must see ``out`` at the same path).
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import time
+import uuid
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from panosuncg.errors import PanosuncgError
+from panosuncg.fileio import read_json, sha256_file, write_json, write_text
+from panosuncg.render.config import BuildConfig
+from panosuncg.render.manifest import MANIFEST, make_manifest
+
+STATE = ".build.json"
+STAGING = ".staging"
+
+
+# ---------------------------------------------------------------- worker side
+
+
+def configure_threads(threads: int | None) -> None:
+    """Size this process's Dr.Jit thread pool (None: leave Dr.Jit's default, all cores)."""
+    if threads:
+        import drjit as dr
+
+        if dr.thread_count() != threads:
+            dr.set_thread_count(int(threads))
+
+
+def _hash_tree(root: Path, rel_to: Path) -> dict[str, str]:
+    return {p.relative_to(rel_to).as_posix(): sha256_file(p) for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def _publish(staged: Path, final: Path) -> None:
+    """Rename a completed staging folder into place (a concurrent twin may have won)."""
+    final.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.replace(staged, final)
+    except OSError:
+        if not final.is_dir():
+            raise
+        shutil.rmtree(staged, ignore_errors=True)
+
+
+def _stage(out: Path, name: str) -> Path:
+    p = out / STAGING / f"{name}-{uuid.uuid4().hex[:8]}"
+    p.mkdir(parents=True)
+    return p
+
+
+def _peak_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def task_scene(out: str, scene_id: str, seed: int, config: dict) -> dict:
+    """Generate and save one scene unless ``scenes/<scene_id>`` exists; returns its file hashes."""
+    from panosuncg.scenes import generate_scene, save_scene
+
+    out_p = Path(out)
+    final = out_p / "scenes" / scene_id
+    if not final.is_dir():
+        cfg = BuildConfig.model_validate(config)
+        staged = _stage(out_p, scene_id)
+        save_scene(generate_scene(seed, cfg.scene_config()), staged)
+        _publish(staged, final)
+    return {"files": _hash_tree(final, out_p), "rss_mib": _peak_rss_mib(), "pid": os.getpid()}
+
+
+def task_plan(out: str, scene_id: str, seed: int, config: dict) -> dict:
+    """Plan the trajectories of one scene unless ``<scene_id>/`` exists.
+
+    Returns ``{"trajectories": {traj id: frame count}, "files": {...}}`` (trajectory files only).
+    """
+    from panosuncg.scenes import load_scene
+    from panosuncg.trajectories import plan_trajectories, save_trajectory
+
+    out_p = Path(out)
+    final = out_p / scene_id
+    if not final.is_dir():
+        cfg = BuildConfig.model_validate(config)
+        scene = load_scene(out_p / "scenes" / scene_id)
+        trajs = plan_trajectories(scene, cfg.trajectories.count, seed, config=cfg.trajectory_config())
+        staged = _stage(out_p, f"{scene_id}-plan")
+        for k, traj in enumerate(trajs):
+            save_trajectory(traj, staged / f"traj_{k:02d}")
+        _publish(staged, final)
+    trajs = {}
+    files = {}
+    for d in sorted(p for p in final.iterdir() if p.is_dir() and p.name.startswith("traj_")):
+        trajs[d.name] = _frame_count(d)
+        for p in sorted(d.iterdir()):
+            if p.is_file():
+                files[p.relative_to(out_p).as_posix()] = sha256_file(p)
+    return {"trajectories": trajs, "files": files, "rss_mib": _peak_rss_mib(), "pid": os.getpid()}
+
+
+def _frame_count(traj_dir: Path) -> int:
+    from panosuncg.trajectories import load_trajectory
+
+    return len(load_trajectory(traj_dir))
+
+
+def task_frames(out: str, scene_id: str, traj_id: str, start: int, stop: int, base_seed: int,
+                config: dict, threads: int | None) -> dict:
+    """Render frames ``start .. stop-1`` of one trajectory (skipping finished frames)."""
+    from panosuncg.render.trajectory import get_renderer, render_frames
+    from panosuncg.trajectories import load_trajectory
+
+    configure_threads(threads)
+    out_p = Path(out)
+    cfg = BuildConfig.model_validate(config)
+    traj_dir = out_p / scene_id / traj_id
+    poses = load_trajectory(traj_dir).T_wc
+    renderer = get_renderer(out_p / "scenes" / scene_id, cfg.render.settings(), threads=threads)
+    t0 = time.perf_counter()
+    hashes = render_frames(renderer, poses, traj_dir, range(start, stop), base_seed)
+    prefix = f"{scene_id}/{traj_id}/"
+    return {
+        "files": {prefix + k: v for k, v in hashes.items()},
+        "frames": stop - start,
+        "seconds": time.perf_counter() - t0,
+        "rss_mib": _peak_rss_mib(),
+        "pid": os.getpid(),
+    }
+
+
+# ---------------------------------------------------------------- executors
+
+
+class _SerialRunner:
+    """Runs tasks in this process, in submission order, with retries (no Dask)."""
+
+    def __init__(self, retries: int, threads: int | None):
+        self.retries, self.threads = retries, threads
+        self.queue: deque = deque()
+
+    def submit(self, key: str, fn: Callable, *args):
+        self.queue.append((key, fn, args))
+
+    def __bool__(self) -> bool:
+        return bool(self.queue)
+
+    def next_done(self) -> tuple[str, object, BaseException | None]:
+        key, fn, args = self.queue.popleft()
+        err: BaseException | None = None
+        for _ in range(self.retries + 1):
+            try:
+                return key, fn(*args), None
+            except Exception as exc:  # noqa: BLE001 - a failed task is reported, not fatal
+                err = exc
+        return key, None, err
+
+    def close(self) -> None:
+        pass
+
+
+class _DaskRunner:
+    """Submits tasks to a Dask distributed client; yields them as they finish."""
+
+    def __init__(self, client, retries: int, cluster=None):
+        from distributed import as_completed
+
+        self.client, self.cluster, self.retries = client, cluster, retries
+        self.done = as_completed([])
+        self.n = 0
+
+    def submit(self, key: str, fn: Callable, *args):
+        self.done.add(self.client.submit(fn, *args, key=key, retries=self.retries, pure=False))
+        self.n += 1
+
+    def __bool__(self) -> bool:
+        return self.n > 0
+
+    def next_done(self):
+        fut = next(self.done)
+        self.n -= 1
+        if fut.status == "error":
+            return fut.key, None, fut.exception()
+        return fut.key, fut.result(), None
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def default_workers(cores: int | None = None) -> int:
+    """LocalCluster size for this machine: one worker per 2 cores (at least one)."""
+    cores = cores or os.cpu_count() or 1
+    return max(1, cores // 2)
+
+
+def _make_runner(workers: int | None, scheduler: str | None, retries: int, threads: int | None):
+    """(runner, Dr.Jit threads per task)."""
+    cores = os.cpu_count() or 1
+    if scheduler is None and workers == 0:
+        return _SerialRunner(retries, threads), threads
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise PanosuncgError(f"cannot connect to Dask scheduler {scheduler}: {exc}") from None
+        return _DaskRunner(client, retries), threads
+    n = workers or default_workers(cores)
+    per = threads or max(1, cores // n)
+    env = {k: str(per) for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": env, "distributed.worker.daemon": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=40)
+    return _DaskRunner(Client(cluster), retries, cluster), per
+
+
+# ---------------------------------------------------------------- driver
+
+
+@dataclass
+class BuildReport:
+    """What a build did (not part of the dataset; timings vary between runs)."""
+
+    out: Path
+    frames: int = 0
+    seconds: float = 0.0
+    failures: list[str] = field(default_factory=list)
+    peak_rss_mib: dict[int, float] = field(default_factory=dict)  # per worker pid
+
+
+def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> None:
+    conf = cfg.model_dump(mode="json")
+    state = out / STATE
+    if out.exists() and any(out.iterdir()):
+        prev = read_json(state)["config"] if state.exists() else (
+            read_json(out / MANIFEST)["config"] if (out / MANIFEST).exists() else None)
+        if prev is None:
+            raise PanosuncgError("output folder is not empty and holds no panosuncg build", out)
+        if not resume:
+            raise PanosuncgError("output folder already holds a build; pass --resume to finish or verify it", out)
+        if prev != conf:
+            raise PanosuncgError("--resume with a different config than the build was started with", out)
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(out / STAGING, ignore_errors=True)
+    for tmp in out.rglob(".*.tmp*"):  # leftovers of writes killed mid-way
+        if tmp.is_file():
+            tmp.unlink()
+    write_json(state, {"config": conf})
+
+
+def build(
+    config: BuildConfig,
+    out: str | os.PathLike,
+    resume: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    threads: int | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> BuildReport:
+    """Build (or with ``resume`` finish) the dataset of ``config`` in ``out``.
+
+    Args:
+        workers: 0 = in this process; None = LocalCluster sized by :func:`default_workers`.
+        scheduler: address of an existing Dask scheduler (overrides ``workers``).
+        threads: Dr.Jit threads per worker (default: cores // workers; all cores if serial).
+        on_progress: called with ``(frames done, frames expected)`` as chunks finish.
+    Returns:
+        A :class:`BuildReport`.
+    Raises:
+        PanosuncgError: bad output folder, or tasks that failed after their retries
+        (finished work stays on disk; run again with ``resume``).
+    """
+    from panosuncg.scenes.classes import class_table
+
+    out = Path(out).resolve()
+    t0 = time.perf_counter()
+    _prepare(out, config, resume)
+    conf = config.model_dump(mode="json")
+    splits = config.splits_map()
+    split_of = {s: name for name, ids in splits.items() for s in ids}
+    files: dict[str, str] = {}
+    for name, ids in splits.items():
+        p = out / "splits" / f"{name}.txt"
+        write_text(p, "".join(f"{s}\n" for s in ids))
+        files[f"splits/{name}.txt"] = sha256_file(p)
+
+    report = BuildReport(out)
+    runner, per_task_threads = _make_runner(workers, scheduler, config.compute.retries, threads)
+    seeds = dict(config.scene_ids())
+    scenes_meta = {sid: {"seed": seed, "split": split_of[sid], "trajectories": []} for sid, seed in seeds.items()}
+    traj_meta: dict[str, dict] = {}
+    fh, fw = config.render.settings().film_size
+    expected = config.scenes.count * config.trajectories.count * config.trajectory_config().frames
+    done = 0
+    chunk = config.compute.chunk_frames
+    try:
+        for sid, seed in seeds.items():
+            runner.submit(f"scene-{sid}", task_scene, str(out), sid, seed, conf)
+        while runner:
+            key, result, err = runner.next_done()
+            if err is not None:
+                report.failures.append(f"{key}: {type(err).__name__}: {err}")
+                continue
+            files.update(result["files"])
+            pid = result["pid"]
+            report.peak_rss_mib[pid] = max(report.peak_rss_mib.get(pid, 0.0), result["rss_mib"])
+            kind, _, rest = key.partition("-")
+            if kind == "scene":
+                runner.submit(f"plan-{rest}", task_plan, str(out), rest, seeds[rest], conf)
+            elif kind == "plan":
+                sid = rest
+                expected -= config.trajectories.count * config.trajectory_config().frames
+                for k, (tid, n) in enumerate(sorted(result["trajectories"].items())):
+                    scenes_meta[sid]["trajectories"].append(tid)
+                    traj_meta[f"{sid}/{tid}"] = {"frames": n, "height": fh, "width": fw, "camera": config.render.camera}
+                    expected += n
+                    base = seeds[sid] * 1000 + k
+                    for a in range(0, n, chunk):
+                        b = min(n, a + chunk)
+                        runner.submit(f"frames-{sid}/{tid}/{a}", task_frames, str(out), sid, tid, a, b, base,
+                                      conf, per_task_threads)
+            else:
+                done += result["frames"]
+                report.frames = done
+            if on_progress is not None:
+                on_progress(done, expected)
+    finally:
+        runner.close()
+    report.seconds = time.perf_counter() - t0
+    if report.failures:
+        head = "; ".join(report.failures[:3])
+        raise PanosuncgError(
+            f"{len(report.failures)} task(s) failed after {config.compute.retries} retries ({head}); "
+            "finished work is kept, rerun with --resume", out)
+    manifest = make_manifest(conf, class_table(), splits, scenes_meta, dict(sorted(traj_meta.items())),
+                             list(config.render.modalities), files)
+    write_json(out / MANIFEST, manifest)
+    (out / STATE).unlink(missing_ok=True)
+    shutil.rmtree(out / STAGING, ignore_errors=True)
+    return report

@@ -1,0 +1,192 @@
+"""Dataset build configuration: a validated TOML file or a shipped preset.
+
+Presets live in ``panosuncg/presets/build_<name>.toml`` (``tiny``, ``small``,
+``panosuncg``). ``CONFIG`` on the command line is a preset name or a TOML path. Unknown
+keys, wrong types and impossible values raise one :class:`PanosuncgError` naming the
+file and the dotted key. Example::
+
+    name = "tiny"
+    [scenes]            # scene i (0-based) has seed `seed + i` and id scene_{seed+i:05d}
+    preset = "tiny"     # a scene preset (scenes/*.toml); `params` overrides its fields
+    count = 3
+    seed = 0
+    [splits]            # scene counts, in scene order: first train, then val, then test
+    train = 2
+    val = 0
+    test = 1
+    [trajectories]      # `params` are TrajectoryConfig fields (frames, fps, speed, ...)
+    count = 1
+    noise_scale = 1.0
+    params = { frames = 8 }
+    [render]
+    height = 64
+    spp = 8
+    [compute]
+    chunk_frames = 8
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from panosuncg.errors import PanosuncgError
+from panosuncg.render.renderer import MODALITIES, RenderSettings
+
+PRESETS = ("tiny", "small", "panosuncg")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ScenesSection(_Strict):
+    """Which scenes: ``count`` scenes of a scene preset with seeds ``seed .. seed+count-1``."""
+
+    preset: str = "studio"
+    count: Annotated[int, Field(ge=1)] = 1
+    seed: Annotated[int, Field(ge=0)] = 0
+    params: dict = Field(default_factory=dict, description="overrides of the preset's fields, by section")
+
+
+class SplitsSection(_Strict):
+    """Scene counts per split (sum = scenes.count); assigned in scene order."""
+
+    train: Annotated[int, Field(ge=0)] = 1
+    val: Annotated[int, Field(ge=0)] = 0
+    test: Annotated[int, Field(ge=0)] = 0
+
+
+class TrajectoriesSection(_Strict):
+    """``count`` trajectories per scene; ``params`` are planner fields (TrajectoryConfig)."""
+
+    count: Annotated[int, Field(ge=1)] = 1
+    noise_scale: Annotated[float, Field(ge=0)] = 1.0
+    params: dict = Field(default_factory=dict)
+
+
+class RenderSection(_Strict):
+    """Passes and quality; see :class:`panosuncg.render.renderer.RenderSettings`."""
+
+    height: Annotated[int, Field(ge=2, multiple_of=2)] = 512
+    camera: Literal["equirect", "cubemap"] = "equirect"
+    spp: Annotated[int, Field(ge=1)] = 16
+    max_depth: Annotated[int, Field(ge=1)] = 4
+    denoise: bool = True
+    denoise_quality: Literal["fast", "balanced", "high"] = "fast"
+    modalities: tuple[Literal[MODALITIES], ...] = MODALITIES  # type: ignore[valid-type]
+    rgb_exr: bool = False
+
+    def settings(self) -> RenderSettings:
+        return RenderSettings(**self.model_dump())
+
+
+class ComputeSection(_Strict):
+    """Task granularity and retries (they do not change the output)."""
+
+    chunk_frames: Annotated[int, Field(ge=1)] = 16
+    retries: Annotated[int, Field(ge=0)] = 2
+
+
+class BuildConfig(_Strict):
+    """Everything that defines a dataset build (stored in ``dataset.json``)."""
+
+    name: str = "custom"
+    scenes: ScenesSection = ScenesSection()
+    splits: SplitsSection = SplitsSection()
+    trajectories: TrajectoriesSection = TrajectoriesSection()
+    render: RenderSection = RenderSection()
+    compute: ComputeSection = ComputeSection()
+
+    @model_validator(mode="after")
+    def _check(self) -> BuildConfig:
+        s = self.splits
+        if s.train + s.val + s.test != self.scenes.count:
+            raise ValueError(
+                f"splits train + val + test = {s.train + s.val + s.test} must equal scenes.count = {self.scenes.count}"
+            )
+        return self
+
+    def scene_ids(self) -> list[tuple[str, int]]:
+        """``[(scene id, seed), ...]`` in build order."""
+        first = self.scenes.seed
+        return [(f"scene_{first + i:05d}", first + i) for i in range(self.scenes.count)]
+
+    def splits_map(self) -> dict[str, list[str]]:
+        """``{"train": [ids], "val": [...], "test": [...]}``, disjoint, in scene order."""
+        ids = [sid for sid, _ in self.scene_ids()]
+        a, b = self.splits.train, self.splits.train + self.splits.val
+        return {"train": ids[:a], "val": ids[a:b], "test": ids[b:]}
+
+    def scene_config(self):
+        """The validated :class:`panosuncg.scenes.SceneConfig` of this build."""
+        from panosuncg.scenes.config import config_from_dict, load_preset
+
+        base = load_preset(self.scenes.preset).model_dump(mode="json")
+        return config_from_dict(_merge(base, self.scenes.params), "scenes.params")
+
+    def trajectory_config(self):
+        """The validated :class:`panosuncg.trajectories.config.TrajectoryConfig`."""
+        from panosuncg.trajectories.config import TrajectoryConfig
+
+        params = {**self.trajectories.params, "noise_scale": self.trajectories.noise_scale}
+        try:
+            return TrajectoryConfig.model_validate(params)
+        except ValidationError as exc:
+            raise PanosuncgError(_format_error(exc, "trajectories.params")) from None
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _format_error(exc: ValidationError, prefix: str = "") -> str:
+    err = exc.errors()[0]
+    key = ".".join([prefix] * bool(prefix) + [str(p) for p in err["loc"]]) or "(top level)"
+    msg = err["msg"].removeprefix("Value error, ")
+    more = f" (and {exc.error_count() - 1} more problems)" if exc.error_count() > 1 else ""
+    if err["type"] == "extra_forbidden":
+        return f"unknown key '{key}'{more}"
+    return f"invalid value for '{key}': {msg}{more}"
+
+
+def config_from_dict(data: dict, source: str | os.PathLike | None = None) -> BuildConfig:
+    """Validate a parsed mapping, including the scene and trajectory parameters."""
+    try:
+        cfg = BuildConfig.model_validate(data)
+    except ValidationError as exc:
+        raise PanosuncgError(_format_error(exc), source) from None
+    try:
+        cfg.scene_config()
+        cfg.trajectory_config()
+    except PanosuncgError as exc:
+        raise PanosuncgError(exc.message, source) from None
+    return cfg
+
+
+def load_build_config(config: str | os.PathLike) -> BuildConfig:
+    """A preset name (``tiny``, ``small``, ``panosuncg``) or a TOML file -> BuildConfig."""
+    if str(config) in PRESETS:
+        text = resources.files("panosuncg").joinpath(f"presets/build_{config}.toml").read_text(encoding="utf-8")
+        source: str | Path = f"preset {config}"
+    else:
+        source = Path(config)
+        try:
+            text = source.read_text(encoding="utf-8")
+        except (FileNotFoundError, IsADirectoryError):
+            raise PanosuncgError(f"build config not found (presets: {', '.join(PRESETS)})", source) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise PanosuncgError(f"invalid TOML ({exc})", source) from None
+    if isinstance(source, Path):
+        data.setdefault("name", source.stem)
+    return config_from_dict(data, source)
