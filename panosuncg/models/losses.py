@@ -1,0 +1,172 @@
+"""The paper's training objective (section 3.4-3.6) and three optional extras.
+
+L_all = L_rec + lambda_pose L_pose + lambda_sm L_sm + lambda_exp L_exp, where
+
+- L_rec, the spherical photometric loss: the target cubemap is back-projected with its
+  depth (Psi), moved into each source camera by T_src_tgt, projected onto the source
+  sphere and sampled across faces (xi); the error is the explainability-weighted L1,
+  averaged over pixels, sources and the 4 scales (each scale's disparity and mask are
+  upsampled to full resolution before warping, as in monodepth2);
+- L_pose = mean over batch and sources of sqrt(mean_f ||p'_f - mean_f p'_f||^2), with
+  p'_f the 6-vector (t, axis-angle) of face f's pose mapped to the front-face frame;
+- L_exp = -mean log X (cross-entropy of the masks against 1), mean over scales;
+- L_sm = mean over scales of |second derivatives| of the mean-normalised disparity,
+  weighted 1/2**s; derivatives are taken on padded maps, so they continue across faces.
+
+Extras (off by default): ``ssim`` uses 0.85 (1 - SSIM)/2 + 0.15 L1 as the per-pixel error,
+``min_reproj`` takes the per-pixel minimum over sources instead of the mean, and
+``automask`` ignores pixels where the un-warped source already matches the target better
+than the warped one (monodepth2's static-pixel mask).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from panosuncg.geometry import warp_cube, warp_equi
+from panosuncg.models.networks import DepthPoseModel, Mode, Upsample, make_pad
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """Loss weights and switches (paper defaults)."""
+
+    pose: float = 0.1
+    sm: float = 0.04
+    exp: float = 0.3
+    ssim: bool = False
+    min_reproj: bool = False
+    automask: bool = False
+
+
+def _flat(x: Tensor, mode: Mode) -> Tensor:
+    """[B, 6, C, h, w] -> [B*6, C, h, w] for cubemaps; equirect tensors pass through."""
+    return x.flatten(0, 1) if mode == "cube" else x
+
+
+def _like(y: Tensor, x: Tensor) -> Tensor:
+    return y.reshape(*x.shape[:-3], *y.shape[-3:])
+
+
+def ssim_error(x: Tensor, y: Tensor, mode: Mode) -> Tensor:
+    """(1 - SSIM) / 2 over 3x3 windows, padded across faces / the seam. [N, C, h, w] -> same."""
+    pad = make_pad(mode, 1)
+    x, y = pad(x), pad(y)
+    c1, c2 = 0.01**2, 0.03**2
+    mu_x, mu_y = F.avg_pool2d(x, 3, 1), F.avg_pool2d(y, 3, 1)
+    sxx = F.avg_pool2d(x * x, 3, 1) - mu_x**2
+    syy = F.avg_pool2d(y * y, 3, 1) - mu_y**2
+    sxy = F.avg_pool2d(x * y, 3, 1) - mu_x * mu_y
+    n = (2 * mu_x * mu_y + c1) * (2 * sxy + c2)
+    d = (mu_x**2 + mu_y**2 + c1) * (sxx + syy + c2)
+    return ((1 - n / d) / 2).clamp(0, 1)
+
+
+def photometric_error(pred: Tensor, target: Tensor, mode: Mode, use_ssim: bool = False) -> Tensor:
+    """Per-pixel photometric error, mean over channels.
+
+    Args:
+        pred, target: [B, 6, C, w, w] (cube) or [B, C, H, W] (equi).
+    Returns:
+        [B, 6, 1, w, w] or [B, 1, H, W].
+    """
+    l1 = (pred - target).abs().mean(-3, keepdim=True)
+    if not use_ssim:
+        return l1
+    s = _like(ssim_error(_flat(pred, mode), _flat(target, mode), mode), pred).mean(-3, keepdim=True)
+    return 0.85 * s + 0.15 * l1
+
+
+def smoothness_loss(disp: Tensor, mode: Mode) -> Tensor:
+    """Mean |d_xx| + |d_yy| + 2 |d_xy| of the mean-normalised disparity [B, 6, 1, w, w] or [B, 1, H, W]."""
+    d = _flat(disp, mode)
+    d = d / d.mean((1, 2, 3), keepdim=True).clamp_min(1e-7)
+    p = make_pad(mode, 1)(d)
+    c = p[..., 1:-1, 1:-1]
+    dxx = p[..., 1:-1, 2:] - 2 * c + p[..., 1:-1, :-2]
+    dyy = p[..., 2:, 1:-1] - 2 * c + p[..., :-2, 1:-1]
+    dxy = (p[..., 2:, 2:] - p[..., 2:, :-2] - p[..., :-2, 2:] + p[..., :-2, :-2]) / 4
+    return dxx.abs().mean() + dyy.abs().mean() + 2 * dxy.abs().mean()
+
+
+def pose_consistency_loss(face_vec: Tensor, eps: float = 1e-12) -> Tensor:
+    """The paper's L_pose: the standard deviation of the six face poses in the panorama frame.
+
+    Args:
+        face_vec: [B, 6, n_src, 6] per-face (t, axis-angle) already mapped to the front-face
+            frame (see :func:`~panosuncg.models.networks.face_poses_to_panorama`).
+    Returns:
+        scalar, mean over batch and sources of sqrt(mean_f ||p'_f - mean_f p'_f||^2 + eps).
+    """
+    dev = face_vec - face_vec.mean(1, keepdim=True)
+    return torch.sqrt((dev**2).sum(-1).mean(1) + eps).mean()
+
+
+def explainability_loss(masks: list[Tensor]) -> Tensor:
+    """-mean log X, mean over scales (binary cross-entropy against constant ones)."""
+    return torch.stack([F.binary_cross_entropy(m, torch.ones_like(m)) for m in masks]).mean()
+
+
+def _source_mask(masks: Tensor, k: int, mode: Mode) -> Tensor:
+    return masks[:, :, k : k + 1] if mode == "cube" else masks[:, k : k + 1]
+
+
+def _upsample(x: Tensor, factor: int, mode: Mode) -> Tensor:
+    return _like(Upsample(mode, factor)(_flat(x, mode)), x) if factor > 1 else x
+
+
+def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pose_override: Tensor | None = None) -> dict[str, Tensor]:
+    """Run both networks on a snippet batch and evaluate the objective.
+
+    Args:
+        model: the networks (its ``mode`` fixes the image layout).
+        rgb: [B, S, 6, 3, w, w] (cube) or [B, S, 3, H, W] (equi) in [0, 1]; target at S // 2.
+        weights: loss weights and switches.
+        pose_override: optional T_src_tgt [B, S, 4, 4] (e.g. ground-truth poses) used in the
+            warp instead of PoseNet's prediction; rows of the target itself are ignored.
+    Returns:
+        ``{"loss", "rec", "pose", "sm", "exp"}`` scalars (``loss`` is the weighted sum).
+    """
+    mode = model.mode
+    s_len = rgb.shape[1]
+    t = s_len // 2
+    src_idx = [i for i in range(s_len) if i != t]
+    tgt, src = rgb[:, t], rgb[:, src_idx]
+    disps = model.depth(tgt)
+    out = model.pose(tgt, src)
+    T = out["pose"] if pose_override is None else pose_override[:, src_idx].to(rgb.dtype)
+    warp = warp_cube if mode == "cube" else warp_equi
+    use_masks = weights.exp > 0
+    reduce = (lambda e: e.min(0).values) if weights.min_reproj else (lambda e: e.mean(0))
+    static = None
+    if weights.automask:
+        ident = torch.stack([photometric_error(src[:, k], tgt, mode, weights.ssim) for k in range(len(src_idx))])
+        static = reduce(ident)
+    rec = []
+    full = tgt.shape[-1]
+    for s, disp in enumerate(disps):
+        factor = full // disp.shape[-1]
+        depth = model.disp_to_depth(_upsample(disp, factor, mode))
+        masks = _upsample(out["masks"][s], factor, mode) if use_masks else None
+        errs, weighted = [], []
+        for k in range(len(src_idx)):
+            e = photometric_error(warp(src[:, k], depth, T[:, k]), tgt, mode, weights.ssim)
+            errs.append(e)
+            weighted.append(e * _source_mask(masks, k, mode) if use_masks else e)
+        loss_map = reduce(torch.stack(weighted))
+        if static is not None:
+            loss_map = loss_map * (reduce(torch.stack(errs)) < static).to(loss_map.dtype).detach()
+        rec.append(loss_map.mean())
+    zero = rgb.new_zeros(())
+    parts = {
+        "rec": torch.stack(rec).mean(),
+        "pose": pose_consistency_loss(out["face_pose_vec"]) if out["face_pose_vec"] is not None else zero,
+        "sm": torch.stack([smoothness_loss(d, mode) / 2**s for s, d in enumerate(disps)]).mean(),
+        "exp": explainability_loss(out["masks"]) if use_masks else zero,
+    }
+    parts["loss"] = parts["rec"] + weights.pose * parts["pose"] + weights.sm * parts["sm"] + weights.exp * parts["exp"]
+    return parts

@@ -1,0 +1,280 @@
+"""DispNet and PoseNet (SfMLearner backbones) with cube padding (the paper's section 3.3).
+
+Both networks run on stacked images ``[N, C, h, w]``. In ``"cube"`` mode N = B*6 (the six
+faces of each cubemap consecutive, in FACES order) and every convolution is preceded by
+:class:`~panosuncg.geometry.CubePad`, so the faces form one continuous sphere; in
+``"equi"`` mode N = B (equirect images) and the padding is circular along longitude and
+replicate at the poles. Convolutions themselves never zero-pad (``padding=0``). There is
+no pooling layer: downsampling is by stride-2 convolutions, as in SfMLearner; upsampling
+is nearest for features and pad-interpolate-crop bilinear for disparities and masks.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from panosuncg.geometry import CubePad, face_rotations, pose_vec_to_matrix
+
+Mode = Literal["cube", "equi"]
+N_SCALES = 4  # disparity / explainability outputs at 1, 1/2, 1/4, 1/8 resolution
+
+
+class EquiPad(nn.Module):
+    """Equirect padding: circular along longitude (width), replicate at the poles (height)."""
+
+    def __init__(self, pad: int):
+        super().__init__()
+        self.pad = int(pad)
+
+    def forward(self, x: Tensor) -> Tensor:
+        p = self.pad
+        x = F.pad(x, (p, p, 0, 0), mode="circular")
+        return F.pad(x, (0, 0, p, p), mode="replicate")
+
+    def extra_repr(self) -> str:
+        return f"pad={self.pad}"
+
+
+def make_pad(mode: Mode, pad: int) -> nn.Module:
+    """The one padding factory: CubePad for cubemaps, :class:`EquiPad` for equirect images."""
+    if pad == 0:
+        return nn.Identity()
+    if mode == "cube":
+        return CubePad(pad)
+    if mode == "equi":
+        return EquiPad(pad)
+    raise ValueError(f"unknown mode {mode!r}")
+
+
+def conv(mode: Mode, cin: int, cout: int, k: int, stride: int = 1, act: bool = True) -> nn.Sequential:
+    """Pad(k // 2) -> Conv2d(k, stride, padding=0) [-> ReLU]."""
+    layers: list[nn.Module] = [make_pad(mode, k // 2), nn.Conv2d(cin, cout, k, stride, padding=0)]
+    if act:
+        layers.append(nn.ReLU(inplace=True))
+    return nn.Sequential(*layers)
+
+
+class Upsample(nn.Module):
+    """Bilinear upsampling by an integer factor that interpolates across face edges / the seam.
+
+    Pads one pixel with the mode's padding, upsamples (align_corners=False), then crops
+    ``factor`` pixels per side: inside the image this equals plain bilinear upsampling,
+    and at the borders it reads the true neighbours instead of clamping.
+    """
+
+    def __init__(self, mode: Mode, factor: int = 2):
+        super().__init__()
+        self.pad, self.factor = make_pad(mode, 1), int(factor)
+
+    def forward(self, x: Tensor) -> Tensor:
+        f = self.factor
+        if f == 1:
+            return x
+        y = F.interpolate(self.pad(x), scale_factor=f, mode="bilinear", align_corners=False)
+        return y[..., f:-f, f:-f]
+
+
+def _channels(base: list[int], width_mult: float, levels: int) -> list[int]:
+    return [max(4, round(c * width_mult)) for c in base[:levels]]
+
+
+class DispNet(nn.Module):
+    """SfMLearner's DispNetS: encoder-decoder with skips, sigmoid disparity at 4 scales.
+
+    Args:
+        mode: ``"cube"`` or ``"equi"``.
+        width_mult: channel multiplier (1.0 = SfMLearner's 32..512 channels).
+        levels: number of stride-2 stages (4..7); input height and width must be
+            divisible by 2**levels.
+    Input ``[N, 3, h, w]`` in [0, 1]; output a list of ``N_SCALES`` disparities in (0, 1),
+    ``[N, 1, h / 2**s, w / 2**s]`` for s = 0..3 (finest first).
+    """
+
+    KERNELS = (7, 5, 3, 3, 3, 3, 3)
+
+    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7):
+        super().__init__()
+        if not N_SCALES <= levels <= 7:
+            raise ValueError(f"levels must be in [{N_SCALES}, 7], got {levels}")
+        self.mode, self.levels = mode, levels
+        enc = _channels([32, 64, 128, 256, 512, 512, 512], width_mult, levels)
+        dec = _channels([16, 32, 64, 128, 256, 512, 512], width_mult, levels)
+        self.encoder = nn.ModuleList()
+        cin = 3
+        for k, c in zip(self.KERNELS, enc, strict=False):
+            self.encoder.append(nn.Sequential(conv(mode, cin, c, k, 2), conv(mode, c, c, k)))
+            cin = c
+        self.upconv, self.iconv, self.disp = nn.ModuleList(), nn.ModuleList(), nn.ModuleDict()
+        for lvl in reversed(range(levels)):  # decoder stage lvl outputs resolution 1 / 2**lvl
+            self.upconv.append(conv(mode, cin, dec[lvl], 3))
+            skip = enc[lvl - 1] if lvl > 0 else 0
+            extra = 1 if lvl < N_SCALES - 1 else 0  # upsampled coarser disparity (SfMLearner)
+            self.iconv.append(conv(mode, dec[lvl] + skip + extra, dec[lvl], 3))
+            if lvl < N_SCALES:
+                self.disp[str(lvl)] = conv(mode, dec[lvl], 1, 3, act=False)
+            cin = dec[lvl]
+        self.up = Upsample(mode)
+
+    def forward(self, x: Tensor) -> list[Tensor]:
+        _check_divisible(x, self.levels)
+        feats = []
+        h = (x - 0.5) / 0.5
+        for stage in self.encoder:
+            h = stage(h)
+            feats.append(h)
+        disps: dict[int, Tensor] = {}
+        for i, lvl in enumerate(reversed(range(self.levels))):
+            h = self.upconv[i](F.interpolate(h, scale_factor=2, mode="nearest"))
+            parts = [h]
+            if lvl > 0:
+                parts.append(feats[lvl - 1])
+            if lvl < N_SCALES - 1:
+                parts.append(self.up(disps[lvl + 1]))
+            h = self.iconv[i](torch.cat(parts, 1))
+            if lvl < N_SCALES:
+                disps[lvl] = torch.sigmoid(self.disp[str(lvl)](h))
+        return [disps[s] for s in range(N_SCALES)]
+
+
+class PoseNet(nn.Module):
+    """SfMLearner's PoseExpNet: relative poses and explainability masks from a snippet.
+
+    Args:
+        mode: ``"cube"`` or ``"equi"``.
+        n_src: number of source frames (snippet length - 1).
+        width_mult, levels: as for :class:`DispNet`.
+        single_pose: cube mode only; concatenate the six faces' bottleneck features and
+            predict one pose (the paper's "single pose" baseline) instead of one per face.
+    Input target ``[N, 3, h, w]`` and sources ``[N, n_src, 3, h, w]`` in [0, 1].
+    Output ``(pose, masks)``: pose vectors ``[N', n_src, 6]`` = (t metres, axis-angle
+    radians) of T_src_tgt in each image's own camera frame (N' = N, or B = N/6 with
+    ``single_pose``), and a list of ``N_SCALES`` sigmoid masks ``[N, n_src, h/2**s, w/2**s]``.
+    """
+
+    KERNELS = (7, 5, 3, 3, 3, 3, 3)
+
+    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False):
+        super().__init__()
+        if not N_SCALES <= levels <= 7:
+            raise ValueError(f"levels must be in [{N_SCALES}, 7], got {levels}")
+        if single_pose and mode != "cube":
+            raise ValueError("single_pose needs cube mode")
+        self.mode, self.n_src, self.levels, self.single_pose = mode, n_src, levels, single_pose
+        enc = _channels([16, 32, 64, 128, 256, 256, 256], width_mult, levels)
+        self.encoder = nn.ModuleList()
+        cin = 3 * (n_src + 1)
+        for k, c in zip(self.KERNELS, enc, strict=False):
+            self.encoder.append(conv(mode, cin, c, k, 2))
+            cin = c
+        self.pose_pred = nn.Conv2d(enc[-1] * (6 if single_pose else 1), 6 * n_src, 1)
+        # explainability decoder from the 1/32 stage (or the bottleneck) up to full resolution
+        self.mask_from = min(levels, 5) - 1
+        dec = _channels([16, 32, 64, 128, 256], width_mult, 5)
+        self.mask_up, self.mask_pred = nn.ModuleList(), nn.ModuleDict()
+        cin = enc[self.mask_from]
+        for lvl in reversed(range(self.mask_from + 1)):
+            self.mask_up.append(conv(mode, cin, dec[lvl], 3))
+            if lvl < N_SCALES:
+                self.mask_pred[str(lvl)] = conv(mode, dec[lvl], n_src, 3, act=False)
+            cin = dec[lvl]
+
+    def forward(self, tgt: Tensor, src: Tensor) -> tuple[Tensor, list[Tensor]]:
+        _check_divisible(tgt, self.levels)
+        h = (torch.cat([tgt[:, None], src], 1).flatten(1, 2) - 0.5) / 0.5
+        feats = []
+        for stage in self.encoder:
+            h = stage(h)
+            feats.append(h)
+        if self.single_pose:
+            n, c, hh, ww = h.shape
+            h = h.reshape(n // 6, 6 * c, hh, ww)
+        pose = 0.01 * self.pose_pred(h).mean((2, 3)).reshape(-1, self.n_src, 6)
+        masks: dict[int, Tensor] = {}
+        m = feats[self.mask_from]
+        for i, lvl in enumerate(reversed(range(self.mask_from + 1))):
+            m = self.mask_up[i](F.interpolate(m, scale_factor=2, mode="nearest"))
+            if lvl < N_SCALES:
+                masks[lvl] = torch.sigmoid(self.mask_pred[str(lvl)](m))
+        return pose, [masks[s] for s in range(N_SCALES)]
+
+
+def _check_divisible(x: Tensor, levels: int) -> None:
+    h, w = x.shape[-2:]
+    if h % 2**levels or w % 2**levels:
+        raise ValueError(f"input {h}x{w} is not divisible by 2**levels = {2**levels}")
+
+
+def face_poses_to_panorama(face_vec: Tensor) -> Tensor:
+    """The paper's pose-consistency map: per-face poses into the panorama (front-face) frame.
+
+    A face camera sees panorama points as p_f = E_f^T p, so a motion (R_f, t_f) in face f's
+    frame is (E_f R_f E_f^T, E_f t_f) in the panorama frame; for axis-angle r,
+    log(E R E^T) = E r, so both parts rotate by E_f.
+
+    Args:
+        face_vec: [B, 6, ..., 6] per-face (t, axis-angle) in FACES order.
+    Returns:
+        [B, 6, ..., 6] the same poses in the panorama frame.
+    """
+    E = face_rotations(device=face_vec.device, dtype=face_vec.dtype)
+    E = E.reshape(1, 6, *([1] * (face_vec.dim() - 3)), 3, 3)
+    t, r = face_vec[..., :3], face_vec[..., 3:]
+    return torch.cat([(E @ t[..., None])[..., 0], (E @ r[..., None])[..., 0]], -1)
+
+
+class DepthPoseModel(nn.Module):
+    """DispNet + PoseNet for one variant, on cubemaps or equirect images.
+
+    Args:
+        mode: ``"cube"`` (inputs [B, ..., 6, 3, w, w]) or ``"equi"`` ([B, ..., 3, H, W]).
+        n_src, width_mult, levels, single_pose: see :class:`PoseNet`.
+        min_depth, max_depth: metres; depth = 1 / (a * disp + b) spans this range.
+    """
+
+    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0):
+        super().__init__()
+        self.mode, self.n_src = mode, n_src
+        self.min_depth, self.max_depth = min_depth, max_depth
+        self.dispnet = DispNet(mode, width_mult, levels)
+        self.posenet = PoseNet(mode, n_src, width_mult, levels, single_pose)
+
+    def disp_to_depth(self, disp: Tensor) -> Tensor:
+        """Sigmoid disparity -> range depth in metres, in [min_depth, max_depth]."""
+        lo, hi = 1 / self.max_depth, 1 / self.min_depth
+        return 1 / (lo + (hi - lo) * disp)
+
+    def _flat(self, x: Tensor) -> Tensor:
+        return x.flatten(0, 1) if self.mode == "cube" else x
+
+    def _unflat(self, x: Tensor, b: int) -> Tensor:
+        return x.reshape(b, 6, *x.shape[1:]) if self.mode == "cube" else x
+
+    def depth(self, tgt: Tensor) -> list[Tensor]:
+        """Disparities at 4 scales, each shaped like ``tgt`` with 1 channel ([B, 6, 1, w, w] or [B, 1, H, W])."""
+        b = tgt.shape[0]
+        return [self._unflat(d, b) for d in self.dispnet(self._flat(tgt))]
+
+    def pose(self, tgt: Tensor, src: Tensor) -> dict[str, Tensor | list[Tensor] | None]:
+        """Relative poses and masks.
+
+        Args:
+            tgt: [B, 6, 3, w, w] or [B, 3, H, W]. src: [B, n_src, 6, 3, w, w] or [B, n_src, 3, H, W].
+        Returns:
+            ``{"pose_vec": [B, n_src, 6], "pose": T_src_tgt [B, n_src, 4, 4] in the panorama
+            frame, "face_pose_vec": [B, 6, n_src, 6] per-face poses mapped to the panorama
+            frame (None unless one pose per face), "masks": list of [B, 6, n_src, w_s, w_s]
+            or [B, n_src, H_s, W_s]}``.
+        """
+        b = tgt.shape[0]
+        if self.mode == "cube":
+            src = src.transpose(1, 2).flatten(0, 1)  # [B*6, n_src, 3, w, w]
+        vec, masks = self.posenet(self._flat(tgt), src)
+        face_vec = None
+        if self.mode == "cube" and not self.posenet.single_pose:
+            face_vec = face_poses_to_panorama(vec.reshape(b, 6, self.n_src, 6))
+            vec = face_vec.mean(1)
+        return {"pose_vec": vec, "pose": pose_vec_to_matrix(vec), "face_pose_vec": face_vec, "masks": [self._unflat(m, b) for m in masks]}
