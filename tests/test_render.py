@@ -1,0 +1,236 @@
+"""Rendering: sensor conventions (SPEC 1-3), geometry passes against an independent
+Embree ray cast of the same mesh, cubemap vs equirect, kernel reuse, RGB, files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+from scipy.ndimage import maximum_filter
+from scipy.spatial.transform import Rotation
+
+from panosuncg._mitsuba import mitsuba
+from panosuncg.errors import PanosuncgError
+from panosuncg.fileio import linear_to_srgb8, read_depth_exr, read_normal_exr, read_png
+from panosuncg.geometry.cubemap import equi_to_cube_np, face_rays
+from panosuncg.geometry.equirect import equirect_rays
+from panosuncg.geometry.transforms import level_camera_rotation
+from panosuncg.render.mesh import box_room_mitsuba
+from panosuncg.render.renderer import (
+    FrameRenderer,
+    RenderSettings,
+    faces_to_strip,
+    strip_to_faces,
+    write_frame,
+)
+from panosuncg.render.sensors import sensor_to_world
+
+GEO = ("depth", "normal", "semantic", "instance")
+
+
+@pytest.fixture(scope="module")
+def room():
+    mi = mitsuba()
+    return box_room_mitsuba(mi)
+
+
+def pose(R: np.ndarray, t) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, t
+    return T
+
+
+def random_poses(n: int, seed: int) -> list[np.ndarray]:
+    """Poses in free space of the box room, with arbitrary (tilted) orientations."""
+    rng = np.random.default_rng(seed)
+    rots = Rotation.random(n, random_state=seed).as_matrix()
+    centres = [(2.5, 2.0, 1.5), (3.2, 1.6, 2.2), (1.0, 3.0, 1.0), (5.2, 1.8, 0.9)]
+    return [pose(rots[i], np.array(centres[i % 4]) + rng.uniform(-0.2, 0.2, 3)) for i in range(n)]
+
+
+def embree_cast(mesh: trimesh.Trimesh, T: np.ndarray, dirs_cam: np.ndarray):
+    """Independent reference: Embree (via trimesh) ray cast. Returns range, tri index, world dirs."""
+    d = dirs_cam.reshape(-1, 3) @ T[:3, :3].T
+    o = np.broadcast_to(T[:3, 3], d.shape)
+    caster = trimesh.ray.ray_pyembree.RayMeshIntersector(mesh)
+    tri, ray, loc = caster.intersects_id(o, d, multiple_hits=False, return_locations=True)
+    rng = np.zeros(len(d))
+    face = np.full(len(d), -1)
+    rng[ray] = np.linalg.norm(loc - o[ray], axis=1)
+    face[ray] = tri
+    return rng, face, d
+
+
+def test_sensor_to_world_validates():
+    with pytest.raises(PanosuncgError):
+        sensor_to_world(np.eye(3))
+    bad = np.eye(4)
+    bad[0, 0] = 2.0
+    with pytest.raises(PanosuncgError):
+        sensor_to_world(bad)
+    T = pose(level_camera_rotation(0.3), [1, 2, 3])
+    np.testing.assert_array_equal(sensor_to_world(T), T)
+
+
+def test_level_camera_axes_follow_spec(room):
+    """Level camera at (3, 2, 1.4) looking along world +x in a 6 x 4 x 2.8 m room:
+    image centre sees the x = 6 wall, the right quarter (camera +x = world -y) the y = 0
+    wall, the left quarter the y = 4 wall, the top row the ceiling, the bottom the floor."""
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=64, modalities=GEO))
+    R = level_camera_rotation(0.0)
+    np.testing.assert_allclose(R, np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]]), atol=1e-12)
+    # Move the camera so that no box is on these lines of sight.
+    geo = r.geometry(pose(R, [3.0, 2.0, 1.4]))
+    depth, H, W = geo["depth"], 64, 128
+    c = np.cos(np.pi / H / 2)  # pixel centres sit half a pixel off the exact axes
+    assert depth[H // 2, W // 2] == pytest.approx(3.0 / c, rel=2e-3)  # forward: wall x = 6
+    assert depth[H // 2, 3 * W // 4] == pytest.approx(2.0 / c, rel=2e-3)  # right: wall y = 0
+    assert depth[H // 2, W // 4] == pytest.approx(2.0 / c, rel=2e-3)  # left: wall y = 4
+    assert geo["semantic"][0].min() >= 3 and geo["semantic"][-1].max() == 1  # ceiling/lamp up, floor down
+    assert depth[-1].mean() == pytest.approx(1.4, rel=2e-3)
+    # Normals in the camera frame face the camera: floor normal points up = camera -y.
+    np.testing.assert_allclose(geo["normal"][-1, W // 2], [0, -1, 0], atol=1e-5)
+    np.testing.assert_allclose(geo["normal"][H // 2, W // 2], [0, 0, -1], atol=1e-5)
+
+
+@pytest.mark.parametrize("camera", ["equirect", "cubemap"])
+def test_pixel_centre_rays_match_spec(room, camera):
+    """The plugin's directions at pixel centres equal the geometry module's SPEC rays."""
+    mi = mitsuba()
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=32, camera=camera, modalities=GEO))
+    got = np.asarray(r.sensor.local_directions(r._pixel_centres)).T
+    fh, fw = r.settings.film_size
+    got = got.reshape(fh, fw, 3)
+    if camera == "equirect":
+        ref = equirect_rays(32, dtype=torch.float64).numpy()
+    else:
+        got = strip_to_faces(got)
+        ref = face_rays(16, dtype=torch.float64).numpy()
+    np.testing.assert_allclose(got, ref, atol=2e-6)
+    # Jittered film samples: any position maps by the same formula (sub-pixel jitter).
+    if camera == "equirect":
+        p = np.random.default_rng(0).random((2, 1000)).astype(np.float32)
+        ray, _ = r.sensor.sample_ray(0.0, 0.5, mi.Point2f(p[0], p[1]), mi.Point2f(0.5, 0.5))
+        lon, lat = 2 * np.pi * p[0] - np.pi, np.pi * p[1] - np.pi / 2
+        ref = np.stack([np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)])
+        np.testing.assert_allclose(np.asarray(ray.d), ref, atol=2e-6)
+
+
+def test_geometry_passes_match_embree(room):
+    """Depth within 1 mm on >= 99.9 % of pixels, normals within 1 degree, labels = hit triangle's."""
+    d, labels, mesh = room
+    H = 64
+    r = FrameRenderer(d, labels, RenderSettings(height=H, modalities=GEO))
+    dirs = equirect_rays(H, dtype=torch.float64).numpy()
+    face_normals = mesh.face_normals
+    for T in random_poses(3, seed=1):
+        geo = r.geometry(T)
+        ref, face, dw = embree_cast(mesh, T, dirs)
+        hit = face >= 0
+        assert hit.mean() > 0.999  # a closed room
+        depth = geo["depth"].reshape(-1)
+        assert np.mean(np.abs(depth - ref) < 1e-3) >= 0.999
+        n_ref = face_normals[face[hit]]
+        n_ref = np.where((np.sum(n_ref * dw[hit], 1) > 0)[:, None], -n_ref, n_ref) @ T[:3, :3]  # world -> camera
+        n = geo["normal"].reshape(-1, 3)[hit]
+        ang = np.degrees(np.arccos(np.clip(np.sum(n * n_ref, 1), -1, 1)))
+        assert np.mean(ang < 1.0) >= 0.999
+        for key in ("semantic", "instance"):
+            lab = mesh.face_attributes[key][face[hit]]
+            assert np.mean(geo[key].reshape(-1)[hit] == lab) >= 0.999
+
+
+def test_cubemap_matches_converted_equirect(room):
+    """A native cubemap render agrees with equi_to_cube of an equirect render (depth within 1 %
+    away from depth edges), and labels agree the same way."""
+    d, labels, _ = room
+    T = random_poses(1, seed=7)[0]
+    equi = FrameRenderer(d, labels, RenderSettings(height=256, modalities=GEO)).geometry(T)
+    cube = FrameRenderer(d, labels, RenderSettings(height=96, camera="cubemap", modalities=GEO)).geometry(T)
+    w = 48
+    conv = equi_to_cube_np(equi["depth"], w, mode="nearest")
+    native = cube["depth"]
+    assert native.shape == conv.shape == (6, w, w)
+    # Edges: instance boundaries and depth jumps between neighbours, widened by a pixel.
+    inst = cube["instance"].astype(np.int64)
+    edge = np.zeros_like(native, dtype=bool)
+    for axis in (1, 2):
+        jump = (np.diff(inst, axis=axis) != 0) | (np.abs(np.diff(np.log(native), axis=axis)) > 0.05)
+        pad = [(0, 0)] * 3
+        pad[axis] = (0, 1)
+        edge |= np.pad(jump, pad)
+        pad[axis] = (1, 0)
+        edge |= np.pad(jump, pad)
+    smooth = ~np.stack([maximum_filter(f, size=3) for f in edge])
+    assert smooth.mean() > 0.6
+    rel = np.abs(conv - native) / native
+    assert np.mean(rel[smooth] < 0.01) >= 0.99
+    sem = equi_to_cube_np(equi["semantic"].astype(np.float32), w, mode="nearest")
+    assert np.mean(sem[smooth] == cube["semantic"][smooth]) >= 0.99
+
+
+def test_frames_after_the_first_reuse_kernels(room):
+    import drjit as dr
+
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=32, spp=4))
+    poses = random_poses(3, seed=3)
+    r.render(poses[0], seed=0)
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()  # clear
+        frames = [r.render(T, seed=i) for i, T in enumerate(poses[1:], 1)]
+        jit = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert jit and all(k["cache_hit"] for k in jit)
+    assert not np.array_equal(frames[0]["depth"], frames[1]["depth"])  # the pose did change
+
+
+def test_rgb_denoised_is_closer_to_reference_and_deterministic(room):
+    d, labels, _ = room
+    T = pose(level_camera_rotation(0.4), [2.5, 2.0, 1.5])
+    ref = FrameRenderer(d, labels, RenderSettings(height=32, spp=256, denoise=False, modalities=("rgb",))).rgb(T, 1)
+    noisy = FrameRenderer(d, labels, RenderSettings(height=32, spp=4, denoise=False, modalities=("rgb",))).rgb(T, 2)
+    den_r = FrameRenderer(d, labels, RenderSettings(height=32, spp=4, modalities=("rgb",)))
+    den = den_r.rgb(T, 2)
+    assert ref.shape == den.shape == (32, 64, 3) and np.isfinite(den).all() and den.min() >= 0
+    assert ref.mean() > 0.05  # the lamp lights the room
+    # Compare what is stored: 8-bit sRGB (the lamp's HDR values are clipped there).
+    err = lambda a: np.abs(linear_to_srgb8(a).astype(float) - linear_to_srgb8(ref)).mean()  # noqa: E731
+    assert err(den) < 0.7 * err(noisy)
+    np.testing.assert_array_equal(den_r.rgb(T, 2), den)  # same seed, same image (llvm)
+
+
+@pytest.mark.parametrize("camera", ["equirect", "cubemap"])
+def test_write_frame_layout_and_dtypes(room, tmp_path, camera):
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=32, camera=camera, spp=2, rgb_exr=True))
+    frame = r.render(random_poses(1, seed=5)[0], seed=0)
+    paths = write_frame(tmp_path, 3, frame, cubemap=camera == "cubemap")
+    assert paths["rgb"] == "rgb/000003.png" and paths["depth"] == "depth/000003.exr"
+    shape = (32, 64) if camera == "equirect" else (16, 96)
+    rgb = read_png(tmp_path / paths["rgb"])
+    assert rgb.shape == (*shape, 3) and rgb.dtype == np.uint8
+    depth = read_depth_exr(tmp_path / paths["depth"])
+    lay = faces_to_strip if camera == "cubemap" else (lambda a: a)
+    np.testing.assert_array_equal(depth, lay(frame["depth"]))
+    np.testing.assert_array_equal(read_normal_exr(tmp_path / paths["normal"]), lay(frame["normal"]))
+    for key in ("semantic", "instance"):
+        lab = read_png(tmp_path / paths[key])
+        assert lab.dtype == np.uint16
+        np.testing.assert_array_equal(lab, lay(frame[key]))
+    assert (tmp_path / "rgb_linear/000003.exr").exists()
+    assert not list(tmp_path.rglob(".*"))  # no temporary files left
+
+
+def test_settings_validation():
+    with pytest.raises(PanosuncgError):
+        RenderSettings(height=33)
+    with pytest.raises(PanosuncgError):
+        RenderSettings(camera="fisheye")
+    with pytest.raises(PanosuncgError):
+        RenderSettings(modalities=("rgb", "albedo"))
