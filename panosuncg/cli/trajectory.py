@@ -1,17 +1,122 @@
-"""CLI: `panosuncg trajectory` (filled in by its stage)."""
+"""CLI: ``panosuncg trajectory plan`` and ``panosuncg trajectory validate``."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import click
 
 from panosuncg.errors import PanosuncgError
 
 
-@click.command("trajectory", context_settings={"ignore_unknown_options": True})
-@click.argument("args", nargs=-1, type=click.UNPROCESSED)
-def command(args: tuple[str, ...]) -> None:
-    """Not implemented yet."""
-    raise PanosuncgError("'panosuncg trajectory' is not implemented yet")
+def _load_config(path: str | None, overrides: dict):
+    from pydantic import ValidationError
+
+    from panosuncg.fileio import read_json
+    from panosuncg.trajectories import TrajectoryConfig
+
+    data: dict = {}
+    if path:
+        p = Path(path)
+        if p.suffix.lower() == ".toml":
+            import tomllib
+
+            try:
+                data = tomllib.loads(p.read_text(encoding="utf-8"))
+            except (OSError, tomllib.TOMLDecodeError) as exc:
+                raise PanosuncgError(f"unreadable TOML ({exc})", p) from None
+        else:
+            data = read_json(p)
+        data = data.get("trajectory", data)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        return TrajectoryConfig.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        where = ".".join(str(x) for x in err["loc"]) or "config"
+        raise PanosuncgError(f"trajectory config: {where}: {err['msg']}", path) from None
+
+
+@click.group("trajectory")
+def command() -> None:
+    """Plan camera trajectories in a scene, or check one against its geometry."""
+
+
+@command.command("plan")
+@click.argument("scene_dir", type=click.Path(exists=True))
+@click.option("--count", default=5, show_default=True, help="trajectories to plan (ignored with --waypoints)")
+@click.option("--seed", default=0, show_default=True, help="same seed, same trajectories")
+@click.option("--out", "out", required=True, type=click.Path(file_okay=False), help="output directory")
+@click.option("--waypoints", multiple=True, type=click.Path(exists=True, dir_okay=False),
+              help="hand-authored waypoints file (JSON or CSV), repeatable; one trajectory each")
+@click.option("--config", "config_path", type=click.Path(exists=True, dir_okay=False),
+              help="TrajectoryConfig fields as JSON or TOML (optionally under [trajectory])")
+@click.option("--frames", type=int, help="target frames per trajectory [45]")
+@click.option("--fps", type=float, help="frame rate [5]")
+@click.option("--speed", type=float, help="walking speed, m/s [0.5]")
+@click.option("--clearance", type=float, help="minimum distance to geometry, m [0.35]")
+@click.option("--orientation", type=click.Choice(["heading", "fixed", "handheld"]), help="orientation model [heading]")
+@click.option("--noise-scale", type=float, help="multiplier of the IMU biases [1]")
+@click.option("--imu/--no-imu", default=None, help="also write imu.csv [no]")
+@click.option("--plot/--no-plot", default=True, show_default=True, help="write trajectories.png")
+def plan(scene_dir, count, seed, out, waypoints, config_path, frames, fps, speed, clearance,
+         orientation, noise_scale, imu, plot) -> None:
+    """Plan trajectories in SCENE_DIR (a scene directory or a mesh file) into OUT/traj_NN/."""
+    from panosuncg.trajectories import Planner, plot_trajectories, save_trajectory
+    from panosuncg.trajectories._mesh import as_mesh
+    from panosuncg.trajectories.waypoints import from_waypoints
+
+    cfg = _load_config(config_path, {"frames": frames, "fps": fps, "speed": speed, "clearance": clearance,
+                                     "orientation": orientation, "noise_scale": noise_scale, "imu": imu})
+    mesh, scene_id = as_mesh(scene_dir)
+    planner = Planner(mesh, cfg)
+    if waypoints:
+        trajs = [from_waypoints(p, mesh, cfg, seed=seed, index=k, free_space=planner.fs)
+                 for k, p in enumerate(waypoints)]
+    else:
+        trajs = planner.plan(count, seed, scene_id)
+    out_p = Path(out)
+    names = [f"traj_{k:02d}" for k in range(len(trajs))]
+    for name, traj in zip(names, trajs, strict=True):
+        save_trajectory(traj, out_p / name)
+        for w in traj.meta.get("warnings", []):
+            click.echo(f"warning: {w}", err=True)
+        click.echo(f"{name}: {len(traj)} frames, {traj.meta['length_m']:.2f} m, "
+                   f"min clearance {traj.meta['planner']['min_clearance_m']:.3f} m")
+    if plot:
+        plot_trajectories(mesh, trajs, out_p / "trajectories.png", cfg, planner.fs, names)
+    click.echo(f"wrote {len(trajs)} trajectories to {out_p}")
+
+
+@command.command("validate")
+@click.argument("scene_dir", type=click.Path(exists=True))
+@click.argument("traj", type=click.Path(exists=True))
+@click.option("--clearance", type=float, default=None,
+              help="required clearance, m [the trajectory's own, else 0.35]")
+def validate(scene_dir, traj, clearance) -> None:
+    """Check TRAJ (a trajectory directory or a TUM file) against SCENE_DIR's geometry.
+
+    Prints every violating frame with its index and clearance; exits 1 if there are any.
+    """
+    from panosuncg.fileio import read_json
+    from panosuncg.geometry.transforms import read_tum
+    from panosuncg.trajectories import TrajectoryConfig, validate_trajectory
+    from panosuncg.trajectories._mesh import as_mesh
+
+    p = Path(traj)
+    tum = p / "poses.txt" if p.is_dir() else p
+    if clearance is None:
+        meta = p / "trajectory.json"
+        cfg = read_json(meta).get("config", {}) if meta.is_file() else {}
+        clearance = float(cfg.get("clearance", TrajectoryConfig().clearance))
+    _, T_wc = read_tum(tum)
+    mesh, _ = as_mesh(scene_dir)
+    violations = validate_trajectory(mesh, T_wc, clearance)
+    for v in violations:
+        click.echo(f"frame {v.frame}: {v.reason}, clearance {v.clearance_m:.3f} m (required {clearance} m)")
+    if violations:
+        raise PanosuncgError(f"{len(violations)} of {len(T_wc)} frames violate the {clearance} m clearance", tum)
+    click.echo(f"ok: all {len(T_wc)} frames keep {clearance} m clearance, no segment crosses geometry")
 
 
 COMMANDS = [command]
