@@ -31,6 +31,7 @@ from panosuncg.render.sensors import MODES, sensor_dict
 MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
 GEOMETRY = ("depth", "normal", "semantic", "instance")
 _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
+GUIDE_SPP = 4  # samples per pixel of the denoiser's albedo/normal guides (anti-aliased, noise-free)
 
 
 @dataclass(frozen=True)
@@ -160,17 +161,18 @@ class FrameRenderer:
         d.pop("sensor", None)
         d.pop("integrator", None)
         d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
-        path = {"type": "path", "max_depth": int(s.max_depth)}
-        if s.denoise and "rgb" in s.modalities:
-            d["integrator"] = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal", "integrator": path}
-        else:
-            d["integrator"] = path
+        d["integrator"] = {"type": "path", "max_depth": int(s.max_depth)}
         try:
             self.scene = mi.load_dict(d)
         except Exception as exc:  # noqa: BLE001 - Mitsuba raises RuntimeError with long text
             raise PanosuncgError(f"Mitsuba could not load the scene: {str(exc).splitlines()[0]}") from None
         self.sensor = self.scene.sensors()[0]
-        self.denoiser = Denoiser(s.denoise_quality, threads) if s.denoise and "rgb" in s.modalities else None
+        self.denoiser = self.guides = None
+        if s.denoise and "rgb" in s.modalities:
+            self.denoiser = Denoiser(s.denoise_quality, threads)
+            # Guides in their own pass: first-hit albedo and shading normal are cheap, while
+            # nesting the path tracer inside the aov integrator would slow it ~2.5x.
+            self.guides = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
 
         # Shape registry id -> labels (registry ids are small integers; 0 = no shape).
         shapes = self.scene.shapes()
@@ -228,10 +230,11 @@ class FrameRenderer:
         """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
         mi = self.mi
         self.sensor.set_pose(T_wc)
-        img = np.asarray(mi.render(self.scene, seed=int(seed), spp=self.settings.spp), dtype=np.float32)
-        color = img[..., :3]
+        color = np.asarray(mi.render(self.scene, seed=int(seed), spp=self.settings.spp), dtype=np.float32)
         if self.denoiser is not None:
-            color = self.denoiser(color, np.clip(img[..., 3:6], 0, 1), img[..., 6:9])
+            aux = np.asarray(mi.render(self.scene, integrator=self.guides, seed=int(seed),
+                                       spp=min(self.settings.spp, GUIDE_SPP)), dtype=np.float32)
+            color = self.denoiser(color, np.clip(aux[..., 0:3], 0, 1), aux[..., 3:6])
         return self._image(np.maximum(color, 0.0))
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
