@@ -1,17 +1,48 @@
-"""CLI: `panosuncg score` (filled in by its stage)."""
+"""CLI: ``panosuncg score`` and ``panosuncg leaderboard`` (SPEC sections 6 and 8)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
-from panosuncg.errors import PanosuncgError
+
+@click.command("score")
+@click.argument("submission", type=click.Path(path_type=Path))
+@click.option("--gt", "gt", required=True, type=click.Path(path_type=Path), help="Ground-truth dataset directory (SPEC section 5).")
+@click.option("--split", default="test", show_default=True, help="Split the submission covers.")
+@click.option("--align", type=click.Choice(["auto", "median", "none"]), default="auto", show_default=True,
+              help="Depth alignment; auto = median for depth_scale 'relative', none for 'metric'.")
+@click.option("--min-depth", type=float, default=1e-3, show_default=True, help="Valid ground truth is > this (m).")
+@click.option("--max-depth", type=float, default=10.0, show_default=True, help="Valid ground truth is <= this (m).")
+@click.option("--seam-cols", type=int, default=8, show_default=True, help="Columns per side for the seam error.")
+@click.option("--workers", type=int, default=None, help="Reader threads (default: number of CPUs).")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Report JSON to write.")
+@click.option("--md", type=click.Path(path_type=Path), default=None, help="Markdown report (default: OUT with .md).")
+@click.option("--csv", "csv_path", type=click.Path(path_type=Path), default=None, help="CSV report (default: OUT with .csv).")
+def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers, out, md, csv_path) -> None:
+    """Validate SUBMISSION (directory or .zip) and score it against the dataset at --gt."""
+    from panosuncg.bench import score as run_score
+
+    report = run_score(submission, gt, split, align=align, min_depth=min_depth, max_depth=max_depth,
+                       seam_cols=seam_cols, workers=workers, progress=True)
+    report.write(out, md, csv_path)
+    click.echo(report.to_markdown(breakdown=False))
+    click.echo(f"wrote {out}, {md or out.with_suffix('.md')}, {csv_path or out.with_suffix('.csv')}", err=True)
 
 
-@click.command("score", context_settings={"ignore_unknown_options": True})
-@click.argument("args", nargs=-1, type=click.UNPROCESSED)
-def command(args: tuple[str, ...]) -> None:
-    """Not implemented yet."""
-    raise PanosuncgError("'panosuncg score' is not implemented yet")
+@click.command("leaderboard")
+@click.argument("reports", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--metric", default="abs_rel", show_default=True, help="Metric to rank by (direction is known per metric).")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Markdown file to write.")
+def leaderboard(reports, metric, out) -> None:
+    """Rank several score REPORT.json files of the same dataset split by one metric."""
+    from panosuncg.bench import leaderboard as make
+    from panosuncg.fileio import write_text
+
+    text = make(list(reports), metric)
+    write_text(out, text)
+    click.echo(text)
 
 
-COMMANDS = [command]
+COMMANDS = [score, leaderboard]
