@@ -1,0 +1,138 @@
+"""Scene generator parameters: a pydantic model and the TOML presets in ``scenes/``.
+
+A preset is a readable TOML file (``scenes/<name>.toml`` at the repository root) with
+the sections of :class:`SceneConfig`. Unknown keys, wrong types and impossible values
+are rejected with one :class:`PanosuncgError` naming the file and the dotted key.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+import panosuncg
+from panosuncg.errors import PanosuncgError
+
+ROOM_TYPES = ("living_room", "bedroom", "kitchen", "bathroom", "office", "corridor")
+RoomType = Literal["living_room", "bedroom", "kitchen", "bathroom", "office", "corridor"]
+
+PRESET_DIR = Path(panosuncg.__file__).resolve().parents[1] / "scenes"
+
+PosFloat = Annotated[float, Field(gt=0)]
+UnitFloat = Annotated[float, Field(ge=0, le=1)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _check_range(name: str, r: tuple[float, float]) -> None:
+    if r[0] > r[1]:
+        raise ValueError(f"{name}: lower bound {r[0]} exceeds upper bound {r[1]}")
+
+
+class LayoutConfig(_Strict):
+    """Floor plan. Ranges are ``[min, max]``, drawn uniformly per scene (rooms: per scene)."""
+
+    rooms: tuple[Annotated[int, Field(ge=1, le=6)], Annotated[int, Field(ge=1, le=6)]] = (2, 5)
+    room_types: list[RoomType] | None = Field(
+        default=None, min_length=1, max_length=6,
+        description="explicit room types (overrides `rooms`); first is the hub",
+    )
+    area_scale: tuple[PosFloat, PosFloat] = (0.9, 1.2)
+    ceiling_height: tuple[Annotated[float, Field(ge=2.3, le=4.0)], Annotated[float, Field(ge=2.3, le=4.0)]] = (2.4, 3.2)
+    wall_thickness: tuple[Annotated[float, Field(ge=0.05, le=0.4)], Annotated[float, Field(ge=0.05, le=0.4)]] = (0.1, 0.2)
+    door_width: tuple[Annotated[float, Field(ge=0.9, le=1.6)], Annotated[float, Field(ge=0.9, le=1.6)]] = (0.9, 1.05)
+    door_height: tuple[Annotated[float, Field(ge=2.0, le=2.3)], Annotated[float, Field(ge=2.0, le=2.3)]] = (2.05, 2.2)
+    l_shape_probability: UnitFloat = 0.35
+    extra_door_probability: UnitFloat = 0.25
+    windows_per_room: tuple[Annotated[int, Field(ge=0, le=4)], Annotated[int, Field(ge=0, le=4)]] = (1, 2)
+    entrance_door: bool = True
+
+    @model_validator(mode="after")
+    def _ranges(self) -> LayoutConfig:
+        for name in ("rooms", "area_scale", "ceiling_height", "wall_thickness", "door_width",
+                     "door_height", "windows_per_room"):
+            _check_range(name, getattr(self, name))
+        return self
+
+
+class FurnitureConfig(_Strict):
+    """Furnishing. ``density`` scales the probability of every optional item (1 = default)."""
+
+    density: Annotated[float, Field(ge=0, le=3)] = 1.0
+    clutter: Annotated[float, Field(ge=0, le=3)] = 1.0
+    max_objects_per_room: Annotated[int, Field(ge=0, le=200)] = 40
+
+
+class MaterialsConfig(_Strict):
+    """Procedural textures: square, ``texture_px`` pixels a side (power of two)."""
+
+    texture_px: Literal[64, 128, 256, 512, 1024] = 256
+    glossy_probability: UnitFloat = 0.35
+
+
+class LightingConfig(_Strict):
+    """Emitters. Radiance is linear RGB (W/(m^2 sr)-like units of Mitsuba's `area` emitter)."""
+
+    ceiling_radiance: PosFloat = 35.0
+    light_area_fraction: Annotated[float, Field(gt=0, le=0.2)] = 0.03
+    window_radiance: PosFloat = 0.9
+
+
+class SceneConfig(_Strict):
+    """All parameters of :func:`panosuncg.scenes.generate_scene`."""
+
+    name: str = "custom"
+    layout: LayoutConfig = LayoutConfig()
+    furniture: FurnitureConfig = FurnitureConfig()
+    materials: MaterialsConfig = MaterialsConfig()
+    lighting: LightingConfig = LightingConfig()
+
+
+def _format_error(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    key = ".".join(str(p) for p in err["loc"]) or "(top level)"
+    msg = err["msg"].removeprefix("Value error, ")
+    more = f" (and {exc.error_count() - 1} more problems)" if exc.error_count() > 1 else ""
+    if err["type"] == "extra_forbidden":
+        return f"unknown key '{key}'{more}"
+    return f"invalid value for '{key}': {msg}{more}"
+
+
+def config_from_dict(data: dict, source: str | os.PathLike | None = None) -> SceneConfig:
+    """Validate a parsed config mapping; raises PanosuncgError naming ``source`` and the key."""
+    try:
+        return SceneConfig.model_validate(data)
+    except ValidationError as exc:
+        raise PanosuncgError(_format_error(exc), source) from None
+
+
+def load_config(path: str | os.PathLike) -> SceneConfig:
+    """Read and validate a scene config TOML file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PanosuncgError("config file not found", path) from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise PanosuncgError(f"invalid TOML ({exc})", path) from None
+    data.setdefault("name", path.stem)
+    return config_from_dict(data, path)
+
+
+def preset_names() -> list[str]:
+    """Names of the presets shipped in the top-level ``scenes/`` folder."""
+    return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+
+
+def load_preset(name: str) -> SceneConfig:
+    """Load the preset ``scenes/<name>.toml``; raises PanosuncgError listing the presets."""
+    path = PRESET_DIR / f"{name}.toml"
+    if not path.is_file():
+        raise PanosuncgError(f"unknown scene preset {name!r} (available: {', '.join(preset_names())})")
+    return load_config(path)

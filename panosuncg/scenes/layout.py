@@ -1,0 +1,400 @@
+"""Apartment floor plans: rooms, doors and windows (2-D), and the structure meshes.
+
+Rooms tile a rectangular footprint by recursive slicing (a treemap of target areas,
+so proportions stay room-like); rooms at a footprint corner may lose a rectangular
+notch and become L-shaped. Doors follow a minimum spanning tree of the adjacency
+graph, weighted so that rooms open onto the living room or the corridor, plus
+optional extra doors: every room is reachable on foot. Walls are centred on room
+boundaries, extruded with manifold3d, and cut by door and window boxes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import manifold3d
+import networkx as nx
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry.polygon import orient
+from shapely.ops import unary_union
+
+from panosuncg.errors import PanosuncgError
+from panosuncg.scenes.classes import CLASS_ID
+from panosuncg.scenes.config import LayoutConfig
+from panosuncg.scenes.geom import Mesh, concat, quad
+from panosuncg.scenes.geom import box as box3
+from panosuncg.scenes.model import Door, Room, Window
+
+AREA = {"living_room": (15.0, 26.0), "bedroom": (9.5, 15.0), "kitchen": (7.5, 12.5),
+        "bathroom": (4.5, 7.0), "office": (7.5, 11.0), "corridor": (4.5, 7.0)}
+MIN_SIDE = {"bathroom": 2.0, "corridor": 1.4}
+MAX_ASPECT = {"corridor": 4.0}
+HUBS = ("living_room", "corridor")
+SNAP = 0.05
+
+
+@dataclass
+class Plan:
+    """The 2-D floor plan plus the heights and wall thickness of one scene."""
+
+    rooms: list[Room]
+    doors: list[Door]
+    windows: list[Window]
+    wall_thickness: float
+    height: float
+
+    def polygons(self) -> list[Polygon]:
+        return [Polygon(r.polygon) for r in self.rooms]
+
+    def interiors(self) -> list[Polygon]:
+        return [Polygon(r.interior) for r in self.rooms]
+
+
+def room_types(rng: np.random.Generator, n: int) -> list[str]:
+    """An apartment program of ``n`` rooms; the first is the living room (the hub)."""
+    if n == 1:
+        return ["living_room"]
+    types = ["living_room", str(rng.choice(["bedroom", "bedroom", "kitchen"]))]
+    rest = ["kitchen" if types[1] == "bedroom" else "bedroom", "bathroom",
+            str(rng.choice(["office", "bedroom"])), str(rng.choice(["corridor", "office", "bedroom"]))]
+    return types + rest[: n - 2]
+
+
+def _snap(x: float) -> float:
+    return round(round(x / SNAP) * SNAP, 6)
+
+
+def _slice(rect, items, rng, out) -> None:
+    """Recursively cut ``rect`` = (x0, y0, x1, y1) into rectangles proportional to item areas."""
+    if len(items) == 1:
+        out[items[0][0]] = rect
+        return
+    areas = np.array([a for _, a in items])
+    cum = np.cumsum(areas)[:-1] / areas.sum()
+    k = int(np.argmin(np.abs(cum - 0.5) + rng.uniform(0, 0.15, len(cum)))) + 1
+    ratio = cum[k - 1]
+    x0, y0, x1, y1 = rect
+    vertical = (x1 - x0) > (y1 - y0) if abs((x1 - x0) - (y1 - y0)) > 0.5 else rng.random() < 0.5
+    if vertical:
+        c = _snap(x0 + ratio * (x1 - x0))
+        _slice((x0, y0, c, y1), items[:k], rng, out)
+        _slice((c, y0, x1, y1), items[k:], rng, out)
+    else:
+        c = _snap(y0 + ratio * (y1 - y0))
+        _slice((x0, y0, x1, c), items[:k], rng, out)
+        _slice((x0, c, x1, y1), items[k:], rng, out)
+
+
+def _rect_ok(rect, rtype: str) -> bool:
+    w, h = rect[2] - rect[0], rect[3] - rect[1]
+    return min(w, h) >= MIN_SIDE.get(rtype, 2.5) and max(w, h) / min(w, h) <= MAX_ASPECT.get(rtype, 2.2)
+
+
+def _segments(geom) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Straight segments of a (multi)line geometry, collinear neighbours merged."""
+    lines = [g for g in getattr(geom, "geoms", [geom]) if isinstance(g, LineString) and not g.is_empty]
+    if not lines:
+        return []
+    merged = shapely.line_merge(shapely.MultiLineString(lines)) if len(lines) > 1 else lines[0]
+    segs = []
+    for line in getattr(merged, "geoms", [merged]):
+        c = np.asarray(line.coords)
+        keep = [0] + [i for i in range(1, len(c) - 1)
+                      if abs(np.cross(c[i] - c[i - 1], c[i + 1] - c[i])) > 1e-9] + [len(c) - 1]
+        c = c[keep]
+        segs += [(c[i], c[i + 1]) for i in range(len(c) - 1)]
+    return segs
+
+
+def _shared(a: Polygon, b: Polygon):
+    segs = _segments(a.boundary.intersection(b.boundary))
+    return max(segs, key=lambda s: np.linalg.norm(s[1] - s[0]), default=None)
+
+
+def _opening_on(seg, width: float, margin: float, rng) -> tuple[tuple[float, float], int] | None:
+    """Random centre of an opening of ``width`` on an axis-aligned segment, ``margin`` from its ends."""
+    p, q = seg
+    length = float(np.linalg.norm(q - p))
+    if length < width + 2 * margin:
+        return None
+    s = rng.uniform(margin + width / 2, length - margin - width / 2)
+    c = p + (q - p) / length * s
+    axis = 0 if abs(q[0] - p[0]) > abs(q[1] - p[1]) else 1
+    return (_snap(c[0]) if axis == 0 else round(float(c[0]), 6),
+            _snap(c[1]) if axis == 1 else round(float(c[1]), 6)), axis
+
+
+def generate_plan(rng: np.random.Generator, cfg: LayoutConfig) -> Plan:
+    """Draw a floor plan; raises PanosuncgError if the parameters admit none."""
+    n = int(rng.integers(cfg.rooms[0], cfg.rooms[1] + 1))
+    types = list(cfg.room_types) if cfg.room_types else room_types(rng, n)
+    t = _snap(rng.uniform(*cfg.wall_thickness) / 2) * 2 or cfg.wall_thickness[0]
+    height = round(float(rng.uniform(*cfg.ceiling_height)), 3)
+    for _attempt in range(200):
+        scale = rng.uniform(*cfg.area_scale)
+        areas = [rng.uniform(*AREA[ty]) * scale for ty in types]
+        order = rng.permutation(len(types))
+        total = sum(areas)
+        aspect = rng.uniform(1.0, 1.7)
+        W = _snap(np.sqrt(total * aspect))
+        D = _snap(total / W)
+        rects: dict[int, tuple] = {}
+        _slice((0.0, 0.0, W, D), [(int(i), areas[i]) for i in order], rng, rects)
+        if not all(_rect_ok(rects[i], types[i]) for i in range(len(types))):
+            continue
+        polys = [box(*rects[i]) for i in range(len(types))]
+        plan = _finish(rng, cfg, types, polys, rects, t, height, W, D)
+        if plan is not None:
+            return plan
+    raise PanosuncgError(f"no floor plan found for room types {types}; relax layout parameters")
+
+
+def _notch(rng, cfg, types, rects, W, D) -> list[Polygon]:
+    polys = []
+    for i, ty in enumerate(types):
+        x0, y0, x1, y1 = rects[i]
+        poly = box(x0, y0, x1, y1)
+        w, h = x1 - x0, y1 - y0
+        corners = [(cx, cy) for cx in (x0, x1) for cy in (y0, y1)
+                   if cx in (0.0, W) and cy in (0.0, D)]
+        if ty in ("living_room", "bedroom", "kitchen", "office") and corners and w * h >= 11 \
+                and rng.random() < cfg.l_shape_probability:
+            cx, cy = corners[int(rng.integers(len(corners)))]
+            a = _snap(rng.uniform(0.3, 0.5) * w)
+            b = _snap(rng.uniform(0.3, 0.5) * h)
+            if w - a >= MIN_SIDE.get(ty, 2.5) and h - b >= MIN_SIDE.get(ty, 2.5) and a >= 1.0 and b >= 1.0:
+                nx0 = cx - a if cx == x1 else x0
+                ny0 = cy - b if cy == y1 else y0
+                poly = poly.difference(box(nx0, ny0, nx0 + a, ny0 + b))
+        polys.append(orient(poly, 1.0))
+    return polys
+
+
+def _finish(rng, cfg: LayoutConfig, types, polys, rects, t, height, W, D) -> Plan | None:
+    polys = _notch(rng, cfg, types, rects, W, D)
+    n = len(types)
+    door_w = [float(_snap(rng.uniform(*cfg.door_width))) for _ in range(n * 2)]
+    door_h = round(float(rng.uniform(*cfg.door_height)), 3)
+    margin = t / 2 + 0.12
+    g = nx.Graph()
+    g.add_nodes_from(range(n))
+    for i in range(n):
+        for j in range(i + 1, n):
+            seg = _shared(polys[i], polys[j])
+            if seg is None or np.linalg.norm(seg[1] - seg[0]) < max(door_w) + 2 * margin:
+                continue
+            hub = (types[i] in HUBS) + (types[j] in HUBS)
+            w = 1.0 + (2.0 - hub) * 2.0 + rng.uniform(0, 0.5)
+            if {"bathroom", "kitchen"} == {types[i], types[j]} or "bathroom" in (types[i], types[j]) and hub == 0:
+                w += 4.0
+            g.add_edge(i, j, weight=w, seg=seg)
+    if n > 1 and not nx.is_connected(g):
+        return None
+    edges = list(nx.minimum_spanning_edges(g, data=True)) if n > 1 else []
+    tree = {(a, b) for a, b, _ in edges}
+    for a, b, d in g.edges(data=True):
+        if (a, b) not in tree and (b, a) not in tree and "bathroom" not in (types[a], types[b]) \
+                and rng.random() < cfg.extra_door_probability:
+            edges.append((a, b, d))
+    doors = []
+    for k, (a, b, d) in enumerate(edges):
+        at = _opening_on(d["seg"], door_w[k], margin, rng)
+        if at is None:
+            return None
+        doors.append(Door(at[0], at[1], door_w[k], door_h, (a, b)))
+    footprint = unary_union(polys)
+    exterior = [_segments(p.boundary.intersection(footprint.boundary)) for p in polys]
+    if cfg.entrance_door:
+        hub = next((i for i, ty in enumerate(types) if ty == "corridor"), 0)
+        for seg in rng.permutation(len(exterior[hub])):
+            at = _opening_on(exterior[hub][seg], door_w[-1], margin + 0.1, rng)
+            if at is not None:
+                doors.append(Door(at[0], at[1], door_w[-1], door_h, (hub, -1)))
+                break
+    windows = _windows(rng, cfg, types, polys, exterior, footprint, doors, t, height)
+    rooms = []
+    for i, (ty, p) in enumerate(zip(types, polys, strict=True)):
+        inner = orient(p.buffer(-t / 2, join_style="mitre"), 1.0)
+        if not isinstance(inner, Polygon) or inner.is_empty:
+            return None
+        centre = shapely.ops.polylabel(inner, tolerance=0.05)
+        rooms.append(Room(i, ty, [tuple(map(float, c)) for c in p.exterior.coords[:-1]],
+                          [tuple(map(float, c)) for c in inner.exterior.coords[:-1]],
+                          height, (float(centre.x), float(centre.y)), float(inner.area)))
+    return Plan(rooms, doors, windows, float(t), height)
+
+
+def _windows(rng, cfg, types, polys, exterior, footprint, doors, t, height) -> list[Window]:
+    windows = []
+    door_zones = unary_union([Point(d.center).buffer(d.width / 2 + 0.4) for d in doors]) if doors else None
+    for i, segs in enumerate(exterior):
+        k = int(rng.integers(cfg.windows_per_room[0], cfg.windows_per_room[1] + 1))
+        if types[i] in ("bathroom", "corridor"):
+            k = min(k, 1)
+        segs = [s for s in segs if np.linalg.norm(s[1] - s[0]) > 1.6]
+        for _ in range(k * 4):
+            if len([w for w in windows if w.room == i]) >= k or not segs:
+                break
+            seg = segs[int(rng.integers(len(segs)))]
+            width = _snap(rng.uniform(0.7, 1.0 if types[i] == "bathroom" else 1.9))
+            at = _opening_on(seg, width, t / 2 + 0.45, rng)
+            if at is None:
+                continue
+            (cx, cy), axis = at
+            span = LineString([(cx - width / 2, cy), (cx + width / 2, cy)] if axis == 0
+                              else [(cx, cy - width / 2), (cx, cy + width / 2)])
+            if door_zones is not None and span.intersects(door_zones):
+                continue
+            if any(span.distance(Point(w.center)) < w.width / 2 + 0.5 for w in windows):
+                continue
+            nrm = np.array([0.0, 1.0]) if axis == 0 else np.array([1.0, 0.0])
+            if footprint.contains(Point(np.array([cx, cy]) + 0.2 * nrm)):
+                nrm = -nrm
+            sill = round(float(rng.uniform(0.5, 0.7) if types[i] == "living_room" and rng.random() < 0.3
+                               else rng.uniform(0.8, 1.0)), 3)
+            top = round(float(min(height - 0.25, rng.uniform(2.0, 2.3))), 3)
+            windows.append(Window(i, (cx, cy), axis, width, sill, top, (float(nrm[0]), float(nrm[1]))))
+    return windows
+
+
+# ----------------------------------------------------------------------------- structure meshes
+
+def _cross_section(poly) -> manifold3d.CrossSection:
+    contours = []
+    for p in getattr(poly, "geoms", [poly]):
+        p = orient(p, 1.0)
+        contours.append(np.asarray(p.exterior.coords[:-1], dtype=np.float64))
+        contours += [np.asarray(r.coords[:-1], dtype=np.float64) for r in p.interiors]
+    return manifold3d.CrossSection(contours, manifold3d.FillRule.Positive)
+
+
+def _opening_box(center, axis, width, z0, z1, depth) -> manifold3d.Manifold:
+    size = (width, depth, z1 - z0) if axis == 0 else (depth, width, z1 - z0)
+    return manifold3d.Manifold.cube(size, center=True).translate((center[0], center[1], (z0 + z1) / 2))
+
+
+def wall_solid(plan: Plan) -> Mesh:
+    """All walls as one watertight mesh: centred on room outlines, cut by doors and windows."""
+    t, H = plan.wall_thickness, plan.height
+    rings = [p.exterior.buffer(t / 2, cap_style="flat", join_style="mitre") for p in plan.polygons()]
+    solid = manifold3d.Manifold.extrude(_cross_section(unary_union(rings)), H)
+    cuts = [_opening_box(d.center, d.axis, d.width, -0.1, d.height, 2 * t + 0.1) for d in plan.doors]
+    cuts += [_opening_box(w.center, w.axis, w.width, w.sill, w.top, 2 * t + 0.1) for w in plan.windows]
+    for c in cuts:
+        solid = solid - c
+    m = solid.to_mesh()
+    return np.asarray(m.vert_properties[:, :3], dtype=np.float64), np.asarray(m.tri_verts, dtype=np.int64)
+
+
+def split_walls(plan: Plan, mesh: Mesh) -> dict[int, Mesh]:
+    """Wall faces grouped by the room they face (-1: outside), for per-room wall materials."""
+    v, f = mesh
+    tri = v[f]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
+    probe = tri.mean(1)[:, :2] + n[:, :2] * (plan.wall_thickness * 0.5 + 0.02) * (np.abs(n[:, 2]) < 0.5)[:, None]
+    owner = np.full(len(f), -1)
+    for i, p in enumerate(plan.polygons()):
+        owner[(owner < 0) & shapely.contains_xy(p, probe[:, 0], probe[:, 1])] = i
+    return {int(i): (v, f[owner == i]) for i in np.unique(owner)}
+
+
+def floor_mesh(poly: Polygon, z: float, up: bool) -> Mesh:
+    """Triangulated flat polygon at height ``z``, facing +z if ``up`` else -z."""
+    poly = orient(poly, 1.0)
+    loops = [np.asarray(poly.exterior.coords[:-1])] + [np.asarray(r.coords[:-1]) for r in poly.interiors]
+    f = np.asarray(manifold3d.triangulate(loops), dtype=np.int64)
+    v2 = np.concatenate(loops)
+    v = np.column_stack([v2, np.full(len(v2), z)])
+    return v, (f if up else f[:, ::-1])
+
+
+def door_frame(plan: Plan, d: Door) -> Mesh:
+    """Casings (two jambs and a head) on both faces of the wall around an opening."""
+    t, cw, proud = plan.wall_thickness, 0.07, 0.016
+    parts = []
+    for side in (-1, 1):
+        a, b = sorted((side * (t / 2 + 0.001), side * (t / 2 + proud)))
+        for u0, u1, z0, z1 in ((-d.width / 2 - cw, -d.width / 2, 0.0, d.height + cw),
+                               (d.width / 2, d.width / 2 + cw, 0.0, d.height + cw),
+                               (-d.width / 2, d.width / 2, d.height, d.height + cw)):
+            parts.append(_along(d.center, d.axis, (u0, u1), (a, b), (z0, z1)))
+    return concat(parts)
+
+
+def door_leaf(plan: Plan, d: Door) -> tuple[Mesh, Mesh]:
+    """A closed door in the opening (the entrance) and its handles."""
+    leaf = _along(d.center, d.axis, (-d.width / 2 + 0.004, d.width / 2 - 0.004), (-0.022, 0.022), (0.006, d.height - 0.004))
+    u = d.width / 2 - 0.12
+    handles = concat([_along(d.center, d.axis, (u - 0.06, u + 0.06), sorted((s * 0.03, s * 0.075)), (1.0, 1.03))
+                      for s in (-1, 1)])
+    return leaf, handles
+
+
+def window_frame(plan: Plan, w: Window) -> tuple[Mesh, Mesh]:
+    """Frame bars inside the opening (plus a mullion) and the interior sill board."""
+    t, b = plan.wall_thickness, 0.05
+    depth = (-0.03, 0.03)
+    hw = w.width / 2 - 0.001
+    z0, z1 = w.sill + 0.001, w.top - 0.001
+    bars = [(-hw, -hw + b, z0, z1), (hw - b, hw, z0, z1), (-hw, hw, z0, z0 + b), (-hw, hw, z1 - b, z1)]
+    if w.width > 1.0:
+        bars.append((-b / 2, b / 2, z0, z1))
+    frame = concat([_along(w.center, w.axis, (u0, u1), depth, (za, zb)) for u0, u1, za, zb in bars])
+    inward = -1.0 * (w.normal[1] if w.axis == 0 else w.normal[0])
+    a, c = sorted((inward * (t / 2 + 0.001), inward * (t / 2 + 0.045)))
+    sill = _along(w.center, w.axis, (-w.width / 2 - 0.05, w.width / 2 + 0.05), (a, c), (w.sill - 0.03, w.sill))
+    return frame, sill
+
+
+def window_view(plan: Plan, w: Window) -> Mesh:
+    """The emissive 'outside' panel behind a window, facing into the room."""
+    t, m, dist = plan.wall_thickness, 0.9, 0.7
+    c = np.array([w.center[0], w.center[1], 0.0])
+    nrm = np.array([w.normal[0], w.normal[1], 0.0])
+    along = np.array([1.0, 0.0, 0.0]) if w.axis == 0 else np.array([0.0, 1.0, 0.0])
+    z0, z1 = max(0.0, w.sill - m), w.top + m
+    p0 = c + nrm * (t / 2 + dist) - along * (w.width / 2 + m) + np.array([0, 0, z0])
+    du, dv = along * (w.width + 2 * m), np.array([0.0, 0.0, z1 - z0])
+    if np.dot(np.cross(du, dv), nrm) > 0:  # face the room
+        p0, du = p0 + du, -du
+    return quad(p0, du, dv)
+
+
+def _along(center, axis, u, d, z) -> Mesh:
+    """Box spanning ``u`` along a wall of direction ``axis``, ``d`` across it, ``z`` in height."""
+    cx, cy = center
+    if axis == 0:
+        return box3((cx + u[0], cy + d[0], z[0]), (cx + u[1], cy + d[1], z[1]))
+    return box3((cx + d[0], cy + u[0], z[0]), (cx + d[1], cy + u[1], z[1]))
+
+
+def ceiling_lights(plan: Plan, room: Room, fraction: float) -> list[tuple[Mesh, Mesh]]:
+    """Recessed square light panels spread over a room's ceiling: (fixture box, emitting quad facing down)."""
+    inner = Polygon(room.interior)
+    k = max(1, int(np.ceil(room.area / 10.0)))
+    s = float(np.clip(np.sqrt(fraction * room.area / k), 0.3, 1.2))
+    safe = inner.buffer(-(s / 2 + 0.35))
+    if safe.is_empty:
+        safe = inner.buffer(-(s / 2 + 0.05))
+    x0, y0, x1, y1 = safe.bounds
+    gx, gy = np.meshgrid(np.linspace(x0, x1, 9), np.linspace(y0, y1, 9))
+    cand = np.column_stack([gx.ravel(), gy.ravel()])
+    cand = cand[shapely.contains_xy(safe, cand[:, 0], cand[:, 1])] if not safe.is_empty else np.array([room.centre])
+    if len(cand) == 0:
+        cand = np.array([room.centre])
+    chosen = [cand[np.argmin(np.linalg.norm(cand - np.array(room.centre), axis=1))]]
+    while len(chosen) < min(k, len(cand)):
+        dmin = np.min(np.linalg.norm(cand[:, None] - np.array(chosen)[None], axis=2), axis=1)
+        chosen.append(cand[np.argmax(dmin)])
+    H, out = room.ceiling_height, []
+    for cx, cy in chosen:
+        fixture = box3((cx - s / 2 - 0.03, cy - s / 2 - 0.03, H - 0.03), (cx + s / 2 + 0.03, cy + s / 2 + 0.03, H))
+        emitter = quad((cx - s / 2, cy - s / 2, H - 0.031), (0.0, s, 0.0), (s, 0.0, 0.0))
+        out.append((fixture, emitter))
+    return out
+
+
+STRUCTURE_CLASS = {k: CLASS_ID[k] for k in ("wall", "floor", "ceiling", "door", "window", "light", "outside")}

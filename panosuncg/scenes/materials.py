@@ -1,0 +1,408 @@
+"""Procedural, seamlessly tiling textures and per-scene material palettes.
+
+Every texture is a uint8 sRGB array [n, n, 3] built with vectorised numpy from a
+``numpy.random.Generator``: periodic fractal noise (filtered white noise in the
+Fourier domain, so it tiles) shaped into wood, parquet, tiles, carpet, plaster,
+wallpaper, fabric, metal, stone, leaves, cardboard, book spines, paintings and the
+view outside the windows. A :class:`Material` maps it onto meshes at
+``texture_size_m`` metres per UV unit.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Material:
+    """A surface description, renderer-agnostic.
+
+    Attributes:
+        name: unique within the scene.
+        kind: "diffuse", "roughplastic" (glossy dielectric coat) or "roughconductor" (metal).
+        color: mean sRGB colour in [0, 1] (used where a texture cannot be).
+        texture: uint8 sRGB [h, w, 3] albedo, tiling, or None for the flat ``color``.
+        roughness: GGX alpha for the glossy kinds.
+        texture_size_m: metres covered by one texture repeat (1 UV unit).
+    """
+
+    name: str
+    kind: str
+    color: tuple[float, float, float]
+    texture: np.ndarray | None = field(default=None, repr=False)
+    roughness: float = 0.5
+    texture_size_m: float = 1.0
+
+
+# ----------------------------------------------------------------------------- noise
+
+def noise(rng: np.random.Generator, n: int, beta: float = 2.0, stretch: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
+    """Periodic fractal noise [n, n], zero mean, unit std.
+
+    ``beta`` is the spectral exponent (0 white, 2 cloudy, 3+ smooth); ``stretch``
+    (sx, sy) > 1 elongates features along that image axis (x = columns = u).
+    """
+    w = rng.standard_normal((n, n))
+    fy = np.fft.fftfreq(n)[:, None] * n * stretch[1]
+    fx = np.fft.rfftfreq(n)[None, :] * n * stretch[0]
+    k = np.hypot(fx, fy)
+    k[0, 0] = 1.0
+    amp = k ** (-beta / 2)
+    amp[0, 0] = 0.0
+    out = np.fft.irfft2(np.fft.rfft2(w) * amp, s=(n, n))
+    return (out - out.mean()) / (out.std() + 1e-12)
+
+
+def _grid(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised pixel-centre coordinates (x along columns, y along rows) in [0, 1)."""
+    c = (np.arange(n) + 0.5) / n
+    return c[None, :].repeat(n, 0), c[:, None].repeat(n, 1)
+
+
+def _lerp(a, b, t) -> np.ndarray:
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return a + (b - a) * np.asarray(t)[..., None]
+
+
+def _to_u8(img: np.ndarray) -> np.ndarray:
+    return np.round(np.clip(img, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def hsv(h: float, s: float, v: float) -> tuple[float, float, float]:
+    return colorsys.hsv_to_rgb(h % 1.0, float(np.clip(s, 0, 1)), float(np.clip(v, 0, 1)))
+
+
+def _jitter(rng, rgb, amount: float = 0.06):
+    return np.clip(np.asarray(rgb) * (1 + rng.uniform(-amount, amount, 3)), 0, 1)
+
+
+# ----------------------------------------------------------------------------- textures
+
+def wood(rng, n, base, dark=None) -> np.ndarray:
+    """Wood with growth rings and fine grain running along u."""
+    base = np.asarray(base)
+    dark = base * 0.55 if dark is None else np.asarray(dark)
+    _, y = _grid(n)
+    low = noise(rng, n, 3.0, (5.0, 1.0))
+    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (rng.integers(5, 11) * y + 0.35 * low))
+    grain = noise(rng, n, 1.2, (10.0, 1.0))
+    t = np.clip(0.55 * rings**3 + 0.15 * grain + 0.2, 0, 1)
+    img = _lerp(base, dark, t) * (1 + 0.04 * noise(rng, n, 0.5))[..., None]
+    return _to_u8(img)
+
+
+def planks(rng, n, base, dark=None, rows: int | None = None, seams: float = 0.55) -> np.ndarray:
+    """Wooden floor planks (parquet strips): per-plank tone and grain offset, dark seams."""
+    base = np.asarray(base)
+    rows = rows or int(rng.integers(4, 9))
+    pw = n // rows
+    length = n // int(rng.integers(1, 3))
+    w = wood(rng, n, base, dark).astype(np.float64) / 255.0
+    r = np.arange(n)[:, None].repeat(n, 1)
+    c = np.arange(n)[None, :].repeat(n, 0)
+    row = r // pw
+    offs = rng.integers(0, n, rows + 1)
+    cc = (c + offs[row]) % n
+    seg = cc // length
+    pid = row * 8 + seg
+    tone = rng.uniform(0.82, 1.12, rows * 8 + 8)[pid]
+    shift = rng.integers(0, n, rows * 8 + 8)[pid]
+    img = w[(r + shift) % n, c] * tone[..., None]
+    seam = ((r % pw) == 0) | ((cc % length) == 0)
+    img[seam] *= seams
+    return _to_u8(img)
+
+
+def tiles(rng, n, base, grout=(0.75, 0.75, 0.72), count: int | None = None, checker=None) -> np.ndarray:
+    """Square tiles with grout lines, per-tile tone jitter and faint surface noise."""
+    count = count or int(rng.integers(2, 5))
+    tp = n // count
+    r = np.arange(n)[:, None].repeat(n, 1)
+    c = np.arange(n)[None, :].repeat(n, 0)
+    ti, tj = r // tp, c // tp
+    tone = rng.uniform(0.92, 1.06, (count + 1, count + 1))[ti, tj]
+    col = np.broadcast_to(np.asarray(base, dtype=np.float64), (n, n, 3)).copy()
+    if checker is not None:
+        col[((ti + tj) % 2) == 1] = checker
+    img = col * (tone * (1 + 0.03 * noise(rng, n, 1.5)))[..., None]
+    g = max(1, n // 128)
+    img[((r % tp) < g) | ((c % tp) < g)] = grout
+    return _to_u8(img)
+
+
+def carpet(rng, n, base) -> np.ndarray:
+    img = np.asarray(base) * (1 + 0.16 * noise(rng, n, 0.2) + 0.08 * noise(rng, n, 2.5))[..., None]
+    return _to_u8(img)
+
+
+def plaster(rng, n, base) -> np.ndarray:
+    img = np.asarray(base) * (1 + 0.035 * noise(rng, n, 2.6) + 0.025 * noise(rng, n, 0.8))[..., None]
+    return _to_u8(img)
+
+
+def wallpaper(rng, n, base, accent) -> np.ndarray:
+    """Stripes or a diamond/dot motif in two colours over a plaster-like ground."""
+    x, y = _grid(n)
+    m = int(rng.integers(3, 9))
+    style = int(rng.integers(3))
+    if style == 0:
+        t = (np.sin(2 * np.pi * m * x) > rng.uniform(-0.3, 0.5)).astype(float)
+    elif style == 1:
+        d = np.abs((m * x) % 1 - 0.5) + np.abs((m * y) % 1 - 0.5)
+        t = np.clip((0.28 - d) * 20, 0, 1)
+    else:
+        d = np.hypot((m * x) % 1 - 0.5, (m * y) % 1 - 0.5)
+        t = np.clip((0.18 - d) * 25, 0, 1)
+    img = _lerp(base, accent, 0.8 * t) * (1 + 0.03 * noise(rng, n, 2.0))[..., None]
+    return _to_u8(img)
+
+
+def fabric(rng, n, base) -> np.ndarray:
+    x, y = _grid(n)
+    threads = n // 4
+    weave = 0.5 + 0.5 * np.sin(2 * np.pi * threads * x) * np.sin(2 * np.pi * threads * y)
+    img = np.asarray(base) * (0.9 + 0.14 * weave + 0.06 * noise(rng, n, 1.5) + 0.04 * noise(rng, n, 0.3))[..., None]
+    return _to_u8(img)
+
+
+def patterned_rug(rng, n, base, accent) -> np.ndarray:
+    """Carpet pile with a geometric motif (rug tiles repeat every texture_size_m)."""
+    x, y = _grid(n)
+    m = int(rng.integers(1, 4))
+    d = np.maximum(np.abs((m * x) % 1 - 0.5), np.abs((m * y) % 1 - 0.5))
+    band = ((d > 0.38) & (d < 0.45)) | (np.abs((m * x) % 1 - 0.5) + np.abs((m * y) % 1 - 0.5) < 0.2)
+    img = _lerp(base, accent, band.astype(float))
+    img *= (1 + 0.14 * noise(rng, n, 0.2) + 0.05 * noise(rng, n, 2.0))[..., None]
+    return _to_u8(img)
+
+
+def metal(rng, n, base) -> np.ndarray:
+    img = np.asarray(base) * (1 + 0.06 * noise(rng, n, 1.0, (30.0, 1.0)) + 0.02 * noise(rng, n, 2.0))[..., None]
+    return _to_u8(img)
+
+
+def stone(rng, n, base, vein) -> np.ndarray:
+    """Marble-like veins (or speckled granite) for worktops."""
+    x, _ = _grid(n)
+    if rng.random() < 0.5:
+        t = np.abs(np.sin(2 * np.pi * (2 * x + 0.9 * noise(rng, n, 3.0)))) ** 0.25
+        img = _lerp(vein, base, t)
+    else:
+        s = noise(rng, n, 0.2)
+        img = _lerp(base, vein, np.clip(s - 1.2, 0, 1) * 1.5)
+    img *= (1 + 0.03 * noise(rng, n, 2.0))[..., None]
+    return _to_u8(img)
+
+
+def leaves(rng, n, base) -> np.ndarray:
+    t = noise(rng, n, 1.2)
+    img = _lerp(np.asarray(base) * 0.55, np.asarray(base) * 1.2, 1 / (1 + np.exp(-1.5 * t)))
+    return _to_u8(img)
+
+
+def cardboard(rng, n, base) -> np.ndarray:
+    _, y = _grid(n)
+    flutes = 0.5 + 0.5 * np.sin(2 * np.pi * 48 * y)
+    img = np.asarray(base) * (0.95 + 0.05 * flutes + 0.06 * noise(rng, n, 1.8))[..., None]
+    return _to_u8(img)
+
+
+def book_spines(rng, n, colors: np.ndarray) -> np.ndarray:
+    """Vertical bands of book-cover colours with light title bands."""
+    edges = np.sort(rng.choice(np.arange(1, n), size=min(n // 6, 24), replace=False))
+    band = np.searchsorted(edges, np.arange(n), side="right")
+    cols = colors[rng.integers(0, len(colors), len(edges) + 1)] * rng.uniform(0.7, 1.1, (len(edges) + 1, 1))
+    img = np.broadcast_to(cols[band][None], (n, n, 3)).copy()
+    r = np.arange(n)[:, None]
+    title = ((r > 0.2 * n) & (r < 0.27 * n)) | ((r > 0.7 * n) & (r < 0.73 * n))
+    img = np.where(title[..., None], 0.5 * img + 0.45, img)
+    img[:, np.r_[edges, 0]] *= 0.5
+    img *= (1 + 0.04 * noise(rng, n, 1.0))[..., None]
+    return _to_u8(img)
+
+
+def painting(rng, n, colors: np.ndarray) -> np.ndarray:
+    """An abstract painting: smooth noise through a few colours, with brush texture."""
+    t = noise(rng, n, 3.6)
+    t = (t - t.min()) / (t.max() - t.min() + 1e-12) * (len(colors) - 1)
+    i = np.clip(t.astype(int), 0, len(colors) - 2)
+    img = colors[i] + (colors[i + 1] - colors[i]) * (t - i)[..., None]
+    img *= (1 + 0.05 * noise(rng, n, 0.8, (6.0, 1.0)))[..., None]
+    return _to_u8(img)
+
+
+def outside_view(rng, n) -> np.ndarray:
+    """What the windows show: sky, a skyline with lit windows, trees and ground.
+
+    Rows map to height (row 0 = 4 m above the floor, last row = the floor level), for a
+    texture mapped with ``texture_size_m = 4`` on vertical panels.
+    """
+    x, y = _grid(n)
+    zt = 1.0 - y  # 0 bottom .. 1 top (z / 4 m)
+    sky_top, sky_low = np.array(hsv(0.58, 0.45, 0.95)), np.array(hsv(0.56, 0.15, 1.0))
+    img = _lerp(sky_low, sky_top, np.clip((zt - 0.3) / 0.7, 0, 1))
+    img *= (1 + 0.03 * noise(rng, n, 3.0, (4.0, 1.0)))[..., None]
+    nb = int(rng.integers(5, 12))
+    edges = np.sort(rng.choice(np.arange(1, n), size=nb, replace=False))
+    bid = np.searchsorted(edges, np.arange(n), side="right") % nb
+    height = rng.uniform(0.35, 0.62, nb)[bid][None, :]
+    bcol = np.array([hsv(rng.uniform(0, 1), rng.uniform(0.02, 0.18), rng.uniform(0.45, 0.85)) for _ in range(nb)])[bid]
+    building = zt < height
+    grid_w = ((x * n) % 6 < 3) & ((y * n) % 8 < 4)
+    bimg = np.broadcast_to(bcol[None], (n, n, 3)) * np.where(grid_w, 0.8, 1.0)[..., None]
+    img = np.where(building[..., None], bimg, img)
+    trees = zt < 0.3 + 0.04 * noise(rng, n, 2.5, (1.0, 8.0))
+    img = np.where(trees[..., None], _lerp(np.array(hsv(0.3, 0.5, 0.35)), np.array(hsv(0.25, 0.55, 0.6)),
+                                           np.clip(0.5 + 0.3 * noise(rng, n, 1.0), 0, 1)), img)
+    img = np.where((zt < 0.2)[..., None], np.array(hsv(0.1, 0.1, 0.55)) * (1 + 0.05 * noise(rng, n, 1.0))[..., None], img)
+    return _to_u8(img)
+
+
+# ----------------------------------------------------------------------------- palettes
+
+WOODS = [  # sRGB base tones: birch, oak, ash, cherry, teak, walnut, wenge
+    (0.86, 0.72, 0.53), (0.76, 0.58, 0.38), (0.82, 0.74, 0.62), (0.62, 0.34, 0.22),
+    (0.62, 0.43, 0.25), (0.42, 0.28, 0.18), (0.30, 0.21, 0.15),
+]
+
+FLOOR_BY_ROOM = {
+    "living_room": ("planks", "planks", "carpet", "tiles"),
+    "bedroom": ("planks", "carpet", "carpet", "planks"),
+    "kitchen": ("tiles", "tiles", "planks"),
+    "bathroom": ("tiles",),
+    "office": ("planks", "carpet", "tiles"),
+    "corridor": ("planks", "tiles"),
+}
+
+
+class MaterialLibrary:
+    """The materials of one scene, created on demand by slot name, deterministically.
+
+    A slot (e.g. ``"wood_light"``, ``"fabric_a"``, ``"floor_2"``) always maps to the
+    same material within a scene; its texture draws from its own child generator, so
+    the order in which slots are requested does not change the textures.
+    """
+
+    def __init__(self, seed: int, px: int, glossy_probability: float):
+        self.px = px
+        self.glossy_p = glossy_probability
+        self.seed = seed
+        rng = np.random.Generator(np.random.PCG64([seed, 1]))
+        self.hue = rng.uniform(0, 1)
+        self.scheme = rng.choice([0.08, 0.5, 0.33, 0.12])  # accent hue offset
+        wood = rng.choice(len(WOODS), 2, replace=False)
+        self.wood_light, self.wood_dark = sorted((WOODS[i] for i in wood), key=sum, reverse=True)
+        self.materials: list[Material] = []
+        self.index: dict[str, int] = {}
+
+    def _rng(self, slot: str) -> np.random.Generator:
+        return np.random.Generator(np.random.PCG64([self.seed, 2, *slot.encode()]))
+
+    def get(self, slot: str, room_type: str | None = None) -> int:
+        """Index of the material for ``slot`` (created the first time)."""
+        if slot not in self.index:
+            self.index[slot] = len(self.materials)
+            self.materials.append(self._make(slot, room_type))
+        return self.index[slot]
+
+    def _make(self, slot: str, room_type: str | None) -> Material:
+        rng, n = self._rng(slot), self.px
+        h = self.hue
+        base = slot.split("_")[0]
+        if base == "wall":
+            if room_type == "bathroom" and rng.random() < 0.7:
+                c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.2), rng.uniform(0.8, 0.95))
+                return Material(slot, "roughplastic", c, tiles(rng, n, c, (0.6, 0.6, 0.6)), 0.15, rng.uniform(0.6, 1.2))
+            c = hsv(h + rng.uniform(-0.12, 0.12), rng.uniform(0.03, 0.28), rng.uniform(0.72, 0.94))
+            if rng.random() < 0.3:
+                a = hsv(h + self.scheme, rng.uniform(0.15, 0.4), rng.uniform(0.5, 0.85))
+                return Material(slot, "diffuse", c, wallpaper(rng, n, c, a), 0.5, rng.uniform(0.4, 0.9))
+            return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 1.5)
+        if base == "floor":
+            kind = FLOOR_BY_ROOM.get(room_type or "living_room")[int(rng.integers(len(FLOOR_BY_ROOM.get(room_type or "living_room"))))]
+            if kind == "planks":
+                w = _jitter(rng, self.wood_light if rng.random() < 0.6 else self.wood_dark, 0.1)
+                gl = rng.random() < self.glossy_p
+                return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), planks(rng, n, w), 0.25, rng.uniform(1.5, 2.5))
+            if kind == "carpet":
+                c = hsv(h + rng.uniform(-0.2, 0.2), rng.uniform(0.05, 0.35), rng.uniform(0.35, 0.75))
+                return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.5)
+            c = hsv(rng.uniform(0, 1), rng.uniform(0.0, 0.25), rng.uniform(0.45, 0.9))
+            chk = hsv(h, 0.1, 0.3) if rng.random() < 0.15 else None
+            return Material(slot, "roughplastic", c, tiles(rng, n, c, _jitter(rng, (0.55, 0.55, 0.52)), checker=chk), 0.2, rng.uniform(0.6, 1.6))
+        if slot == "ceiling":
+            c = hsv(h, 0.02, 0.93)
+            return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 2.0)
+        if slot == "exterior":
+            c = hsv(h, 0.05, 0.7)
+            return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 2.0)
+        if slot in ("wood_light", "wood_dark", "door_wood"):
+            w = _jitter(rng, self.wood_light if slot != "wood_dark" else self.wood_dark, 0.05)
+            gl = rng.random() < self.glossy_p
+            return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), wood(rng, n, w), 0.3, 1.0)
+        if slot == "paint":  # painted cabinet fronts
+            c = hsv(h + self.scheme * rng.choice([0, 1]), rng.uniform(0.0, 0.3), rng.uniform(0.35, 0.95))
+            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 1.0)
+        if slot == "white_paint":
+            c = hsv(h, 0.02, 0.92)
+            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.35, 1.0)
+        if slot.startswith("fabric"):
+            off = {"fabric_a": 0.0, "fabric_b": self.scheme, "fabric_c": -self.scheme}.get(slot, rng.uniform(0, 1))
+            c = hsv(h + off + rng.uniform(-0.04, 0.04), rng.uniform(0.15, 0.55), rng.uniform(0.3, 0.8))
+            return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
+        if slot == "bedding":
+            c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.12), rng.uniform(0.82, 0.95))
+            return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
+        if slot.startswith("rug"):
+            c = hsv(h + rng.uniform(-0.3, 0.3), rng.uniform(0.2, 0.6), rng.uniform(0.3, 0.75))
+            a = hsv(h + self.scheme, rng.uniform(0.2, 0.5), rng.uniform(0.6, 0.9))
+            return Material(slot, "diffuse", c, patterned_rug(rng, n, c, a), 0.5, rng.uniform(0.8, 1.6))
+        if slot == "metal":
+            c = hsv(0, 0, rng.uniform(0.55, 0.85))
+            return Material(slot, "roughconductor", c, metal(rng, n, c), rng.uniform(0.15, 0.35), 0.5)
+        if slot == "dark_metal":
+            c = hsv(0, 0, rng.uniform(0.12, 0.25))
+            return Material(slot, "roughplastic", c, metal(rng, n, c), 0.3, 0.5)
+        if slot == "screen":
+            c = (0.03, 0.03, 0.035)
+            return Material(slot, "roughplastic", c, metal(rng, n, c), 0.05, 0.5)
+        if slot == "ceramic":
+            c = hsv(h, 0.02, 0.94)
+            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.08, 1.0)
+        if slot == "stone":
+            c = hsv(rng.uniform(0, 1), rng.uniform(0, 0.1), rng.uniform(0.3, 0.92))
+            v = np.asarray(c) * rng.uniform(0.4, 0.7)
+            return Material(slot, "roughplastic", c, stone(rng, n, c, v), 0.12, 0.8)
+        if slot == "plastic_white":
+            c = hsv(h, 0.02, rng.uniform(0.85, 0.95))
+            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.2, 1.0)
+        if slot == "leaves":
+            c = hsv(rng.uniform(0.22, 0.36), rng.uniform(0.45, 0.75), rng.uniform(0.35, 0.6))
+            return Material(slot, "diffuse", c, leaves(rng, n, c), 0.5, 0.25)
+        if slot == "pot":
+            c = hsv(rng.choice([0.05, 0.07, h]), rng.uniform(0.1, 0.6), rng.uniform(0.35, 0.85))
+            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 0.5)
+        if slot == "soil":
+            c = (0.2, 0.14, 0.09)
+            return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.3)
+        if slot == "cardboard":
+            c = _jitter(rng, (0.66, 0.5, 0.33), 0.08)
+            return Material(slot, "diffuse", tuple(c), cardboard(rng, n, c), 0.5, 0.6)
+        if slot == "books":
+            cols = np.array([hsv(rng.uniform(0, 1), rng.uniform(0.3, 0.8), rng.uniform(0.25, 0.8)) for _ in range(8)])
+            return Material(slot, "diffuse", tuple(cols.mean(0)), book_spines(rng, n, cols), 0.5, 0.5)
+        if slot.startswith("painting"):
+            cols = np.array([hsv(h + rng.uniform(-0.5, 0.5), rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.95)) for _ in range(4)])
+            return Material(slot, "diffuse", tuple(cols.mean(0)), painting(rng, n, cols), 0.5, 1.0)
+        if slot == "lampshade":
+            c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.3), rng.uniform(0.8, 0.95))
+            return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
+        if slot == "light":
+            return Material(slot, "diffuse", (0.9, 0.9, 0.9), None, 0.5, 1.0)
+        if slot == "outside":
+            tex = outside_view(rng, n)
+            return Material(slot, "diffuse", tuple(tex.reshape(-1, 3).mean(0) / 255), tex, 0.5, 4.0)
+        raise KeyError(f"unknown material slot {slot!r}")

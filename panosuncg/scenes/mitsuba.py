@@ -1,0 +1,111 @@
+"""The one place a Scene becomes a Mitsuba 3 scene description.
+
+:func:`to_mitsuba` returns the dict for ``mi.load_dict`` without sensor and
+integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
+``obj{instance:05d}_{semantic:03d}_{k}`` so :func:`shape_labels` can map a hit
+shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
+float32, converted from the sRGB albedo); area emitters for ceiling panels and
+window views; a dim constant environment for rays that slip past a window view.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from panosuncg.fileio import srgb8_to_linear
+
+KEY = re.compile(r"^obj(\d{5})_(\d{3})_(\d+)$")
+ENV_RADIANCE = (0.45, 0.55, 0.7)
+
+
+def shape_key(instance: int, semantic: int, k: int) -> str:
+    return f"obj{instance:05d}_{semantic:03d}_{k}"
+
+
+def shape_labels(mitsuba_dict: dict) -> dict[str, tuple[int, int]]:
+    """Shape key -> (semantic, instance) for every shape of a :func:`to_mitsuba` dict."""
+    out = {}
+    for key in mitsuba_dict:
+        m = KEY.match(key)
+        if m:
+            out[key] = (int(m.group(2)), int(m.group(1)))
+    return out
+
+
+def _bitmap(mi, img: np.ndarray, scale: float = 1.0):
+    return {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(srgb8_to_linear(img) * scale, dtype=np.float32)),
+            "raw": True, "filter_type": "bilinear", "wrap_mode": "repeat"}
+
+
+def _bsdf_dict(mi, m) -> dict:
+    refl = _bitmap(mi, m.texture) if m.texture is not None else {"type": "rgb", "value": list(srgb8_to_linear(
+        np.round(np.asarray(m.color) * 255).astype(np.uint8)[None])[0])}
+    if m.kind == "roughplastic":
+        inner = {"type": "roughplastic", "distribution": "ggx", "alpha": float(max(m.roughness, 0.02)),
+                 "diffuse_reflectance": refl}
+    elif m.kind == "roughconductor":
+        inner = {"type": "roughconductor", "material": "Al", "distribution": "ggx",
+                 "alpha": float(max(m.roughness, 0.02)), "specular_reflectance": refl}
+    elif m.kind == "plastic":
+        inner = {"type": "plastic", "diffuse_reflectance": refl}
+    else:
+        inner = {"type": "diffuse", "reflectance": refl}
+    return {"type": "twosided", "bsdf": inner}
+
+
+def _mesh(mi, name: str, obj, bsdf, emitter=None):
+    props = mi.Properties()
+    props["bsdf"] = bsdf
+    if emitter is not None:
+        props["emitter"] = emitter
+    mesh = mi.Mesh(name, len(obj.vertices), len(obj.faces), props=props,
+                   has_vertex_normals=False, has_vertex_texcoords=True)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = mi.Float(np.ascontiguousarray(obj.vertices, dtype=np.float32).ravel())
+    params["faces"] = mi.UInt32(np.ascontiguousarray(obj.faces, dtype=np.uint32).ravel())
+    params["vertex_texcoords"] = mi.Float(np.ascontiguousarray(obj.uv, dtype=np.float32).ravel())
+    params.update()
+    return mesh
+
+
+def to_mitsuba(scene, environment: bool = True) -> dict:
+    """Mitsuba scene dict (``{"type": "scene", key: shape, ...}``) for ``mi.load_dict``.
+
+    Args:
+        scene: a :class:`panosuncg.scenes.Scene`.
+        environment: add the dim constant ``outside_env`` emitter.
+    Returns:
+        dict with one ``mi.Mesh`` per object (keys from :func:`shape_key`) and, if
+        requested, ``"outside_env"``. The renderer adds ``sensor`` and ``integrator``.
+    """
+    from panosuncg._mitsuba import mitsuba
+
+    mi = mitsuba()
+    out: dict = {"type": "scene"}
+    bsdfs: dict[int, object] = {}
+    black = None
+    counters: dict[int, int] = {}
+    for obj in scene.objects:
+        k = counters.get(obj.instance, 0)
+        counters[obj.instance] = k + 1
+        key = shape_key(obj.instance, obj.semantic, k)
+        m = scene.materials[obj.material]
+        if obj.emission is None:
+            if obj.material not in bsdfs:
+                bsdfs[obj.material] = mi.load_dict(_bsdf_dict(mi, m))
+            out[key] = _mesh(mi, key, obj, bsdfs[obj.material])
+            continue
+        scale = np.asarray(obj.emission, dtype=np.float32)
+        if m.texture is not None:
+            radiance = _bitmap(mi, m.texture, scale=float(scale.mean()))
+        else:
+            radiance = {"type": "rgb", "value": [float(c) for c in scale]}
+        emitter = mi.load_dict({"type": "area", "radiance": radiance})
+        if black is None:
+            black = mi.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}})
+        out[key] = _mesh(mi, key, obj, black, emitter)
+    if environment:
+        out["outside_env"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(ENV_RADIANCE)}}
+    return out
