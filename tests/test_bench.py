@@ -387,7 +387,7 @@ def test_cli_score_and_leaderboard(gt_root, tmp_path, capsys):
         main(["score", str(sub), "--gt", str(gt_root), "--out", str(tmp_path / "r2.json")])
     err = capsys.readouterr().err
     assert exc.value.code == 1 and "Traceback" not in err
-    assert err.startswith("error: submission rejected: 4 problems")  # 2 missing trajectories x (depth, poses)
+    assert "error: submission rejected: 4 problems" in err.splitlines()  # 2 trajectories x (depth, poses)
     assert not (tmp_path / "r2.json").exists()
 
 

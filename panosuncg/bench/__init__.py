@@ -12,7 +12,7 @@ from panosuncg.bench.pose import ate_errors, lsq_scale, rpe, umeyama_sim3
 from panosuncg.bench.problems import Problem, Problems
 from panosuncg.bench.report import POSE_NAMES as POSE_METRICS
 from panosuncg.bench.report import Report
-from panosuncg.bench.score import score
+from panosuncg.bench.scoring import score
 
 __all__ = [
     "DEPTH_METRICS",

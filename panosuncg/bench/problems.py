@@ -45,6 +45,11 @@ class Problems:
         self.dropped += other.dropped
 
     @property
+    def full(self) -> bool:
+        """Whether the listing limit is reached (later problems are only counted)."""
+        return len(self.items) >= self.limit
+
+    @property
     def count(self) -> int:
         return len(self.items) + self.dropped
 

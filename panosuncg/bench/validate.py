@@ -6,8 +6,8 @@ Checks everything that does not need the pixels, and collects every problem foun
 frame given twice, extra frames, missing frames); every depth file's header (shape
 [H, W] or cubemap [6, H/2, H/2], dtype float32, ``.npy`` size consistent with its
 header, never pickle); every ``poses.txt`` (TUM syntax, one pose per frame,
-strictly increasing timestamps). Pixel values (NaN, inf, <= 0) are checked when
-each frame is read for scoring, before its metrics count.
+strictly increasing timestamps). Pixel values (NaN, inf, <= 0, and an EXR's
+pixel type) are checked when each frame is read (see :mod:`panosuncg.bench.scoring`).
 
 Frames are paired with the ground truth by file name only (``NNNNNN`` = frame
 index), predicted poses by line order (line i = frame i).
@@ -46,7 +46,7 @@ class FrameFile:
 class Plan:
     """What a valid submission holds, ready to score."""
 
-    meta: Meta
+    meta: Meta | None
     frames: list[FrameFile] = field(default_factory=list)
     poses: dict[str, np.ndarray] = field(default_factory=dict)  # key -> predicted T_wc [N, 4, 4]
     ignored: list[str] = field(default_factory=list)  # top-level files other than meta.json
@@ -89,12 +89,13 @@ def read_tum_source(src: Source, rel: str) -> tuple[np.ndarray, np.ndarray]:
         raise PanosuncgError(exc.message, src.display(rel)) from None
 
 
-def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Plan | None:
+def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Plan:
     """Check a submission's structure, headers and poses against ``gt``.
 
     Returns:
-        The :class:`Plan` to score, or None when problems were found (they are in
-        ``problems``).
+        The :class:`Plan`: every frame whose header is acceptable and every valid
+        trajectory, also when problems were found (they are in ``problems``), so
+        that the pixel checks can still report the remaining frames.
     """
     meta = read_meta(src, problems)
     split_of = {s: name for name, scenes in gt.splits.items() for s in scenes}
@@ -162,12 +163,15 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
                 except PanosuncgError as exc:
                     problems.add(exc.path, exc.message)
                     continue
-                if header.shape not in shapes:
+                ok = header.shape in shapes
+                if not ok:
                     want = " or ".join(f"{s}" + (" cubemap" if len(s) == 3 else "") for s in shapes)
                     problems.add(src.display(rel), f"shape {header.shape}, expected {want}")
                 if reason := check_dtype(header.dtype):
                     problems.add(src.display(rel), reason)
-                plan_frames.append(FrameFile(key, index, rel, "cube" if len(header.shape) == 3 else "equi"))
+                    ok = False
+                if ok:
+                    plan_frames.append(FrameFile(key, index, rel, "cube" if len(header.shape) == 3 else "equi"))
 
     poses = {}
     if pose_files:
@@ -192,6 +196,4 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
 
     if not has_depth and not pose_files and meta is not None:
         problems.add(src.label, "submission has neither depth maps (<scene>/<traj>/depth/NNNNNN.npy) nor poses (<scene>/<traj>/poses.txt)")
-    if problems or meta is None:
-        return None
     return Plan(meta, plan_frames, poses, ignored)

@@ -1,12 +1,13 @@
 """``score(submission, gt_root) -> Report``: validate, then score depth and poses.
 
-Order of work: open the submission (zip entries checked before anything is read),
-validate its structure, headers and poses against the ground truth (all problems
-collected, then one error), then stream the depth frames through a thread pool
-(EXR decoding and numpy release the GIL), each worker reading one ground-truth and
-one predicted map, checking its values and reducing it to per-image metrics, so at
-most ``workers`` frames are in memory. A frame with bad values rejects the whole
-submission, with every such frame listed; no partial report is ever produced.
+Order of work: open the submission (zip entries checked before anything is read;
+unsafe archives are refused at once), validate its structure, headers and poses
+against the ground truth, then stream the depth frames through a thread pool (EXR
+decoding and numpy release the GIL): each worker reads one ground-truth and one
+predicted map, checks its pixel values and, only while no problem has been found,
+reduces it to per-image metrics, so at most ``workers`` frames are in memory. The
+pixel pass also runs when the structural checks failed, so one rejection lists
+every problem (up to ``max_problems``); a rejected submission gets no report.
 """
 
 from __future__ import annotations
@@ -70,12 +71,18 @@ def load_prediction(src: Source, ff: FrameFile, height: int, width: int) -> np.n
     return np.ascontiguousarray(p, dtype=np.float32)
 
 
-def _score_depth(src: Source, gt: GroundTruth, plan: Plan, opts: dict, workers: int, problems: Problems, progress: bool) -> dict:
+def _score_depth(src: Source, gt: GroundTruth, plan: Plan, opts: dict, workers: int, problems: Problems, progress: bool) -> dict | None:
+    """Read, check and (while ``problems`` is empty) score every planned frame."""
+
     def one(ff: FrameFile):
+        if problems.full:
+            return None
         t = gt.trajectories[ff.key]
         try:
-            g = gt.read_depth(ff.key, ff.index)
             p = load_prediction(src, ff, t.height, t.width)
+            if problems:
+                return None
+            g = gt.read_depth(ff.key, ff.index)
         except PanosuncgError as exc:
             return exc
         return metrics.image_metrics(p, g, min_depth=opts["min_depth"], max_depth=opts["max_depth"], align=opts["align"], seam_cols=opts["seam_cols"])
@@ -92,9 +99,10 @@ def _score_depth(src: Source, gt: GroundTruth, plan: Plan, opts: dict, workers: 
         for i, r in enumerate(results):
             if isinstance(r, PanosuncgError):
                 problems.add(r.path or "", r.message)
-            else:
+            elif r is not None:
                 values[i], ratios[i] = r
-    problems.raise_if_any()
+    if problems:
+        return None
 
     scored = ~np.all(np.isnan(values), axis=1)
     groups: dict[str, dict[str, list[int]]] = {"scene": defaultdict(list), "trajectory": defaultdict(list)}
@@ -188,9 +196,7 @@ def score(
     problems = Problems(limit=max_problems)
     with open_submission(submission, max_bytes=max_bytes, max_entries=max_entries) as src:
         plan = validate_submission(src, gt, problems)
-        problems.raise_if_any()
-        assert plan is not None
-        relative = plan.meta.depth_scale == "relative"
+        relative = plan.meta is None or plan.meta.depth_scale == "relative"
         opts = {
             "align": ("median" if relative else "none") if align == "auto" else align,
             "min_depth": float(min_depth),
@@ -199,6 +205,8 @@ def score(
             "pose_scale": "lsq" if relative else "none",
         }
         depth = _score_depth(src, gt, plan, opts, workers or os.cpu_count() or 1, problems, progress) if plan.frames else None
+        problems.raise_if_any()
+        assert plan.meta is not None  # a missing or invalid meta.json is a problem
         poses = _score_poses(gt, plan, relative, problems) if plan.poses else None
         kind = src.kind
     return Report(
