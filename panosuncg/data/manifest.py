@@ -1,0 +1,154 @@
+"""Reading a built dataset's layout (SPEC section 5): the manifest, splits and frame files.
+
+``dataset.json`` (schema 1, written by :mod:`panosuncg.render.manifest`) holds
+``schema, generator, config, classes, splits, scenes, trajectories, modalities, files``;
+``trajectories`` maps ``"scene/traj"`` to ``{"frames", "height", "width", "camera"}`` and
+``files`` maps every other file's root-relative path to its sha256. Every function
+here raises :class:`PanosuncgError` naming the file or key and what is wrong.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from panosuncg.errors import PanosuncgError
+from panosuncg.fileio import read_json
+
+MANIFEST = "dataset.json"
+SCHEMA_VERSION = 1
+SPLITS = ("train", "val", "test")
+KEYS = ("schema", "generator", "config", "classes", "splits", "scenes", "trajectories", "modalities", "files")
+EXT = {"rgb": "png", "depth": "exr", "normal": "exr", "semantic": "png", "instance": "png"}
+REQUIRED_MODALITIES = ("rgb", "depth")
+CAMERAS = ("equirect", "cubemap")
+_SHA = re.compile(r"^[0-9a-f]{64}$")
+_FRAME = re.compile(r"^(\d{6})\.(png|exr)$")
+
+
+def _fail(key: str, what: str, path: Path) -> PanosuncgError:
+    return PanosuncgError(f"'{key}' {what}", path)
+
+
+def _is_int(x, lo: int = 0) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool) and x >= lo
+
+
+def read_manifest(root: str | os.PathLike) -> dict:
+    """Load ``root/dataset.json`` and validate its structure (not the files it lists).
+
+    Returns:
+        The manifest dict; each trajectory entry gains ``"camera": "equirect"`` when absent.
+    Raises:
+        PanosuncgError naming the dotted key for a missing key, a wrong type or value,
+        an unsupported schema version, or a trajectory whose scene is not in ``scenes``.
+    """
+    path = Path(root) / MANIFEST
+    m = read_json(path)
+    if not isinstance(m, dict):
+        raise PanosuncgError("manifest must be a JSON object", path)
+    missing = [k for k in KEYS if k not in m]
+    if missing:
+        raise PanosuncgError(f"manifest lacks keys {missing}", path)
+    if m["schema"] != SCHEMA_VERSION:
+        raise PanosuncgError(f"manifest schema {m['schema']!r} is not supported (expected {SCHEMA_VERSION})", path)
+    splits = m["splits"]
+    if not isinstance(splits, dict) or set(splits) != set(SPLITS):
+        raise _fail("splits", f"must map exactly {list(SPLITS)} to scene lists", path)
+    for name, ids in splits.items():
+        if not isinstance(ids, list) or not all(isinstance(s, str) and s for s in ids):
+            raise _fail(f"splits.{name}", "must be a list of scene ids", path)
+    classes = m["classes"]
+    if not isinstance(classes, list) or not all(isinstance(c, dict) and _is_int(c.get("id")) and isinstance(c.get("name"), str) for c in classes):
+        raise _fail("classes", 'must be a list of {"id": int >= 0, "name": str}', path)
+    if len({c["id"] for c in classes}) != len(classes):
+        raise _fail("classes", "has duplicate ids", path)
+    mods = m["modalities"]
+    if not isinstance(mods, list) or not set(REQUIRED_MODALITIES) <= set(mods) or not set(mods) <= set(EXT):
+        raise _fail("modalities", f"must list {list(REQUIRED_MODALITIES)} and only names from {list(EXT)}", path)
+    if not isinstance(m["scenes"], dict):
+        raise _fail("scenes", "must be an object", path)
+    trajs = m["trajectories"]
+    if not isinstance(trajs, dict):
+        raise _fail("trajectories", "must be an object", path)
+    for key, info in trajs.items():
+        parts = key.split("/")
+        if len(parts) != 2 or not all(parts) or ".." in parts:
+            raise _fail(f"trajectories.{key}", "key must be 'scene/traj'", path)
+        if parts[0] not in m["scenes"]:
+            raise _fail(f"trajectories.{key}", f"scene {parts[0]!r} is not in 'scenes'", path)
+        if not isinstance(info, dict) or not all(_is_int(info.get(k), 1) for k in ("frames", "height", "width")):
+            raise _fail(f"trajectories.{key}", "needs positive integers 'frames', 'height' and 'width'", path)
+        info.setdefault("camera", "equirect")
+        if info["camera"] not in CAMERAS:
+            raise _fail(f"trajectories.{key}.camera", f"must be one of {list(CAMERAS)}", path)
+    files = m["files"]
+    if not isinstance(files, dict) or not all(isinstance(v, str) and _SHA.match(v) for v in files.values()):
+        raise _fail("files", "must map relative paths to lowercase sha256 hex digests", path)
+    return m
+
+
+def read_split_file(root: str | os.PathLike, split: str) -> list[str]:
+    """Scene ids listed in ``root/splits/<split>.txt`` (one per line, blank lines ignored)."""
+    if split not in SPLITS:
+        raise PanosuncgError(f"unknown split {split!r} (choose from {', '.join(SPLITS)})")
+    path = Path(root) / "splits" / f"{split}.txt"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise PanosuncgError(f"split {split!r} not found", path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PanosuncgError(f"unreadable split file ({exc})", path) from None
+    return [s.strip() for s in text.splitlines() if s.strip()]
+
+
+def split_scenes(root: str | os.PathLike, split: str, manifest: dict | None = None) -> list[str]:
+    """Scene ids of ``split``, checked against the manifest's ``splits``.
+
+    Raises:
+        PanosuncgError for an unknown or missing split, or when ``splits/<split>.txt``
+        and ``dataset.json`` disagree (a manifest mismatch).
+    """
+    manifest = read_manifest(root) if manifest is None else manifest
+    scenes = read_split_file(root, split)
+    if scenes != manifest["splits"][split]:
+        raise PanosuncgError(
+            f"manifest mismatch: splits/{split}.txt lists {scenes} but dataset.json splits.{split} lists "
+            f"{manifest['splits'][split]}", Path(root) / "splits" / f"{split}.txt")
+    return scenes
+
+
+def scene_trajectories(manifest: dict, scene: str) -> list[str]:
+    """Sorted trajectory ids of ``scene`` in the manifest (e.g. ``["traj_00", "traj_01"]``)."""
+    return sorted(k.split("/")[1] for k in manifest["trajectories"] if k.split("/")[0] == scene)
+
+
+def frame_path(root: str | os.PathLike, scene: str, traj: str, modality: str, index: int) -> Path:
+    """Path of one frame file, e.g. ``root/scene_00000/traj_00/depth/000003.exr``."""
+    return Path(root) / scene / traj / modality / f"{index:06d}.{EXT[modality]}"
+
+
+def list_frames(root: str | os.PathLike, scene: str, traj: str, modalities=REQUIRED_MODALITIES) -> list[int]:
+    """Sorted indices of the frames on disk that have a file for every one of ``modalities``.
+
+    Raises:
+        PanosuncgError if the trajectory directory does not exist, or naming the first
+        file that one modality has and another lacks.
+    """
+    tdir = Path(root) / scene / traj
+    if not tdir.is_dir():
+        raise PanosuncgError("trajectory directory not found", tdir)
+    found: dict[str, set[int]] = {}
+    for mod in modalities:
+        try:
+            names = os.listdir(tdir / mod)
+        except FileNotFoundError:
+            names = []
+        found[mod] = {int(m.group(1)) for m in map(_FRAME.match, names) if m and m.group(2) == EXT[mod]}
+    every = set().union(*found.values())
+    for mod in modalities:
+        lacking = sorted(every - found[mod])
+        if lacking:
+            raise PanosuncgError(f"frame {lacking[0]:06d} missing from {scene}/{traj}", frame_path(root, scene, traj, mod, lacking[0]))
+    return sorted(every)
