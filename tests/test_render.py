@@ -172,22 +172,32 @@ def test_cubemap_matches_converted_equirect(room):
     assert np.mean(sem[smooth] == cube["semantic"][smooth]) >= 0.99
 
 
-def test_frames_after_the_first_reuse_kernels(room):
+@pytest.mark.parametrize("freeze", [True, False])
+def test_frames_after_the_first_reuse_kernels(room, freeze):
+    """Later frames neither recompile (kernel cache hits) nor, when frozen, re-trace."""
     import drjit as dr
 
     d, labels, _ = room
-    r = FrameRenderer(d, labels, RenderSettings(height=32, spp=4))
-    poses = random_poses(3, seed=3)
-    r.render(poses[0], seed=0)
+    r = FrameRenderer(d, labels, RenderSettings(height=32, spp=4), freeze=freeze)
+    poses = random_poses(6, seed=3)
+    for i in range(3):
+        r.render(poses[i], seed=i)
+    traced = r.recordings
+    frames = [r.render(T, seed=i) for i, T in enumerate(poses[3:5], 3)]
+    assert r.recordings == traced  # no re-tracing (frozen) once warm
+    if freeze:
+        assert all(n is not None and n >= 1 for n in traced.values())
+    assert not np.array_equal(frames[0]["depth"], frames[1]["depth"])  # the pose did change
+    # Toggling a JIT flag may re-trace once, but every kernel must come from the cache.
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         dr.kernel_history()  # clear
-        frames = [r.render(T, seed=i) for i, T in enumerate(poses[1:], 1)]
+        r.render(poses[5], seed=5)
         jit = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert jit and all(k["cache_hit"] for k in jit)
-    assert not np.array_equal(frames[0]["depth"], frames[1]["depth"])  # the pose did change
+    assert all(k["cache_hit"] for k in jit)
+    assert jit or freeze
 
 
 def test_rgb_denoised_is_closer_to_reference_and_deterministic(room):

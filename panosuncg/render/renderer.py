@@ -121,6 +121,29 @@ class Denoiser:
         return out
 
 
+class _MaybeFrozen:
+    """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
+    cannot record some scenes, e.g. nested virtual calls through textured BSDFs)."""
+
+    def __init__(self, fn, enabled: bool):
+        import drjit as dr
+
+        self.fn = fn
+        self.frozen = dr.freeze(fn) if enabled else None
+
+    def __call__(self, *args):
+        if self.frozen is not None:
+            try:
+                return self.frozen(*args)
+            except RuntimeError:
+                self.frozen = None
+        return self.fn(*args)
+
+    @property
+    def n_recordings(self) -> int | None:
+        return None if self.frozen is None else self.frozen.n_recordings
+
+
 def strip_to_faces(a: np.ndarray) -> np.ndarray:
     """Cubemap film strip [w, 6w, ...] -> faces [6, w, w, ...] (paper order)."""
     w = a.shape[0]
@@ -148,10 +171,12 @@ class FrameRenderer:
         settings: :class:`RenderSettings`.
         threads: OIDN threads (Dr.Jit threads are per process, see
             :func:`panosuncg.render.build.configure_threads`).
+        freeze: run the per-frame kernels under ``dr.freeze`` (removes ~60-80 ms of
+            Python tracing per Mitsuba call; off only to debug).
     """
 
     def __init__(self, scene_dict: Mapping, shape_labels: Mapping[str, tuple[int, int]],
-                 settings: RenderSettings | None = None, threads: int | None = None):
+                 settings: RenderSettings | None = None, threads: int | None = None, freeze: bool = True):
         mi = self.mi = mitsuba()
         import drjit as dr
 
@@ -185,10 +210,47 @@ class FrameRenderer:
                 raise PanosuncgError(f"shape {shape.id()!r}: labels ({sem}, {inst}) do not fit uint16")
             self._sem[sid], self._inst[sid] = sem, inst
 
+        self._geometry_fn = _MaybeFrozen(self._geometry_kernel, freeze)
+        self._rgb_fn = _MaybeFrozen(self._rgb_kernel, freeze)
+        self._guides_fn = _MaybeFrozen(self._guides_kernel, freeze)
+
         fh, fw = s.film_size
         idx = dr.arange(mi.UInt32, fh * fw)
         self._pixel_centres = mi.Point2f((mi.Float(idx % fw) + 0.5) / fw, (mi.Float(idx // fw) + 0.5) / fh)
         dr.eval(self._pixel_centres)
+
+    # The three kernels of a frame. They run under dr.freeze: the first frame traces and
+    # compiles them, later frames replay the recorded kernels with the new pose and seed as
+    # inputs (no re-tracing, no recompilation; see ``n_recordings``).
+
+    def _geometry_kernel(self, scene, origin, rot, p):
+        mi, dr = self.mi, self.dr
+        self.sensor.origin, self.sensor.rot = origin, rot
+        d_local = self.sensor.local_directions(p)
+        ray = mi.Ray3f(origin, dr.normalize(rot @ d_local))
+        si = scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
+        valid = si.is_valid()
+        depth = dr.select(valid, si.t, 0.0)
+        n = rot.T @ si.n
+        n = dr.select(dr.dot(n, d_local) > 0, -n, n)  # face the camera
+        n = dr.select(valid, dr.normalize(n), 0.0)
+        sid = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
+        return depth, n, sid
+
+    def _rgb_kernel(self, scene, origin, rot, seed):
+        self.sensor.origin, self.sensor.rot = origin, rot
+        return self.mi.render(scene, seed=seed, spp=self.settings.spp)
+
+    def _guides_kernel(self, scene, integrator, origin, rot, seed):
+        self.sensor.origin, self.sensor.rot = origin, rot
+        return self.mi.render(scene, integrator=integrator, seed=seed, spp=min(self.settings.spp, GUIDE_SPP))
+
+    @property
+    def recordings(self) -> dict[str, int | None]:
+        """Times each frozen kernel was traced (stays constant after the first frames);
+        None for a kernel that runs unfrozen."""
+        fns = {"geometry": self._geometry_fn, "rgb": self._rgb_fn, "guides": self._guides_fn}
+        return {k: f.n_recordings for k, f in fns.items()}
 
     def _image(self, a: np.ndarray) -> np.ndarray:
         """Film-layout array [fh, fw, ...] -> frame layout (equirect or cube faces)."""
@@ -203,19 +265,8 @@ class FrameRenderer:
             ``{"depth": float32 [...], "normal": float32 [..., 3], "semantic": uint16 [...],
             "instance": uint16 [...]}`` in frame layout.
         """
-        mi, dr = self.mi, self.dr
         self.sensor.set_pose(T_wc)
-        p = self._pixel_centres
-        d_local = self.sensor.local_directions(p)
-        ray = mi.Ray3f(self.sensor.origin, dr.normalize(self.sensor.rot @ d_local))
-        si = self.scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
-        valid = si.is_valid()
-        depth = dr.select(valid, si.t, 0.0)
-        n = self.sensor.rot.T @ si.n
-        n = dr.select(dr.dot(n, d_local) > 0, -n, n)
-        n = dr.select(valid, dr.normalize(n), 0.0)
-        sid = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
-        dr.eval(depth, n, sid)
+        depth, n, sid = self._geometry_fn(self.scene, self.sensor.origin, self.sensor.rot, self._pixel_centres)
         fh, fw = self.settings.film_size
         sid = np.asarray(sid).astype(np.int64).reshape(fh, fw)
         out = {
@@ -228,12 +279,11 @@ class FrameRenderer:
 
     def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
-        mi = self.mi
         self.sensor.set_pose(T_wc)
-        color = np.asarray(mi.render(self.scene, seed=int(seed), spp=self.settings.spp), dtype=np.float32)
+        args = (self.scene, self.sensor.origin, self.sensor.rot, self.mi.UInt32(int(seed) % (1 << 32)))
+        color = np.asarray(self._rgb_fn(*args), dtype=np.float32)
         if self.denoiser is not None:
-            aux = np.asarray(mi.render(self.scene, integrator=self.guides, seed=int(seed),
-                                       spp=min(self.settings.spp, GUIDE_SPP)), dtype=np.float32)
+            aux = np.asarray(self._guides_fn(args[0], self.guides, *args[1:]), dtype=np.float32)
             color = self.denoiser(color, np.clip(aux[..., 0:3], 0, 1), aux[..., 3:6])
         return self._image(np.maximum(color, 0.0))
 

@@ -16,7 +16,6 @@ import numpy as np
 
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import sha256_file
-from panosuncg.render.mesh import labels_from_keys
 from panosuncg.render.renderer import (
     FrameRenderer,
     RenderSettings,
@@ -37,7 +36,7 @@ def scene_for_render(scene_dir: str | os.PathLike) -> tuple[dict, dict[str, tupl
 
     scene = scenes.load_scene(scene_dir)
     d = scenes.to_mitsuba(scene)
-    return d, labels_from_keys(k for k in d if k != "type")
+    return d, scenes.shape_labels(d)
 
 
 _CACHE: dict[tuple, FrameRenderer] = {}
