@@ -1,17 +1,89 @@
-"""CLI: `panosuncg scene` (filled in by its stage)."""
+"""CLI: ``panosuncg scene generate | export | preview | import``."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import click
 
 from panosuncg.errors import PanosuncgError
 
 
-@click.command("scene", context_settings={"ignore_unknown_options": True})
-@click.argument("args", nargs=-1, type=click.UNPROCESSED)
-def command(args: tuple[str, ...]) -> None:
-    """Not implemented yet."""
-    raise PanosuncgError("'panosuncg scene' is not implemented yet")
+@click.group("scene")
+def command() -> None:
+    """Procedural indoor scenes: generate, export, preview, import."""
+
+
+@command.command("generate")
+@click.option("--seed", type=click.IntRange(min=0), required=True, help="Scene seed (same seed -> same scene).")
+@click.option("--preset", default=None, help="Preset name from scenes/ (default: apartment).")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A scene config TOML file instead of a preset.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Output directory (scene.json, scene.glb).")
+def generate(seed: int, preset: str | None, config_file: Path | None, out: Path) -> None:
+    """Generate a furnished scene and write scene.json + scene.glb."""
+    import time
+
+    from panosuncg.scenes import generate_scene, load_config, load_preset, save_scene
+
+    if preset and config_file:
+        raise PanosuncgError("give either --preset or --config, not both")
+    cfg = load_config(config_file) if config_file else load_preset(preset or "apartment")
+    t0 = time.perf_counter()
+    scene = generate_scene(seed, cfg)
+    t1 = time.perf_counter()
+    save_scene(scene, out)
+    s = scene.summary()
+    click.echo(f"{out}: {s['rooms']} rooms ({', '.join(s['room_types'])}), {s['floor_area_m2']:.1f} m2, "
+               f"{len(scene.instances())} instances, {s['triangles']} triangles; "
+               f"generated in {t1 - t0:.2f} s, saved in {time.perf_counter() - t1:.2f} s")
+
+
+@command.command("export")
+@click.argument("scene_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Output file; the format follows the suffix: .glb, .ply or .obj.")
+def export(scene_dir: Path, out: Path) -> None:
+    """Export a scene's geometry (with labels) as glb, ply or obj."""
+    from panosuncg.scenes import export_mesh, load_scene
+
+    export_mesh(load_scene(scene_dir), out)
+    click.echo(f"wrote {out}")
+
+
+@command.command("preview")
+@click.argument("scene_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Output directory (default: SCENE_DIR/preview).")
+@click.option("--renders", type=click.IntRange(0, 6), default=3, show_default=True,
+              help="Number of quick renders from inside rooms.")
+@click.option("--spp", type=click.IntRange(1, 4096), default=16, show_default=True)
+@click.option("--width", type=click.IntRange(16, 4096), default=256, show_default=True)
+def preview(scene_dir: Path, out: Path | None, renders: int, spp: int, width: int) -> None:
+    """Top-down floor plan PNG plus a few low-spp perspective renders."""
+    from panosuncg.scenes import load_scene
+    from panosuncg.scenes.preview import save_preview
+
+    paths = save_preview(load_scene(scene_dir), out or scene_dir / "preview", renders=renders, spp=spp,
+                         width=width, height=width * 3 // 4)
+    for p in paths:
+        click.echo(f"wrote {p}")
+
+
+@command.command("import")
+@click.argument("mesh_file", type=click.Path(dir_okay=False, exists=True, path_type=Path))
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True)
+@click.option("--up", type=click.Choice(["auto", "y", "z"]), default="auto", show_default=True,
+              help="Up axis of the file (auto: y for glTF, z otherwise).")
+@click.option("--scale", type=float, default=1.0, show_default=True, help="Metres per file unit.")
+def import_(mesh_file: Path, out: Path, up: str, scale: float) -> None:
+    """Import a trimesh-loadable mesh (glb/gltf/obj/ply) as a scene."""
+    from panosuncg.scenes import import_mesh, save_scene
+
+    scene = import_mesh(mesh_file, up=up, scale=scale)
+    save_scene(scene, out)
+    click.echo(f"{out}: imported {len(scene.objects)} parts, {scene.summary()['triangles']} triangles")
 
 
 COMMANDS = [command]

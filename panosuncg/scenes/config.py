@@ -79,7 +79,7 @@ class MaterialsConfig(_Strict):
 class LightingConfig(_Strict):
     """Emitters. Radiance is linear RGB (W/(m^2 sr)-like units of Mitsuba's `area` emitter)."""
 
-    ceiling_radiance: PosFloat = 35.0
+    ceiling_radiance: PosFloat = 30.0
     light_area_fraction: Annotated[float, Field(gt=0, le=0.2)] = 0.03
     window_radiance: PosFloat = 0.9
 

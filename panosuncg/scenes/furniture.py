@@ -855,8 +855,8 @@ def _kitchen_rest(f: RoomFurnisher, ctx: dict) -> None:
 
 
 def _living_anchor(f: RoomFurnisher, ctx: dict) -> None:
+    """Sofa with a coffee table (and often a rug) in front; smaller variants if that does not fit."""
     rng = f.rng
-    seats = int(rng.integers(2, 4))
     want_rug = f.chance(0.7)
 
     def front_group(s: Placed) -> bool:
@@ -866,7 +866,10 @@ def _living_anchor(f: RoomFurnisher, ctx: dict) -> None:
         ctx["coffee"] = f.in_front(table(rng, "coffee", _wood(rng)), s, rng.uniform(0.35, 0.5))
         return ctx["coffee"] is not None
 
-    ctx["sofa"] = f.on_wall(sofa(rng, seats, "fabric_a"), tries=40, then=front_group)
+    for seats, then in ((int(rng.integers(2, 4)), front_group), (2, front_group), (2, None)):
+        ctx["sofa"] = f.on_wall(sofa(rng, seats, "fabric_a"), tries=25, then=then)
+        if ctx["sofa"] is not None:
+            break
     if ctx["alone"]:
         _bed_group(f, ctx)
 
@@ -1006,7 +1009,7 @@ PROGRAMS = {
 }
 
 
-def furnish_room(f: RoomFurnisher, n_rooms: int, anchor_tries: int = 4) -> None:
+def furnish_room(f: RoomFurnisher, n_rooms: int, anchor_tries: int = 6) -> None:
     """Run the room type's program: the anchor until the doors can still reach a free
     centre (else without it), then the corridors are reserved, then the rest."""
     anchor, rest = PROGRAMS[f.room.type]

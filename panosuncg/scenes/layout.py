@@ -89,7 +89,7 @@ def _slice(rect, items, rng, out) -> None:
 
 def _rect_ok(rect, rtype: str) -> bool:
     w, h = rect[2] - rect[0], rect[3] - rect[1]
-    return min(w, h) >= MIN_SIDE.get(rtype, 2.5) and max(w, h) / min(w, h) <= MAX_ASPECT.get(rtype, 2.2)
+    return min(w, h) >= MIN_SIDE.get(rtype, 2.2) and max(w, h) / min(w, h) <= MAX_ASPECT.get(rtype, 2.2)
 
 
 def _segments(geom) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -164,7 +164,7 @@ def _notch(rng, cfg, types, rects, W, D) -> list[Polygon]:
             cx, cy = corners[int(rng.integers(len(corners)))]
             a = _snap(rng.uniform(0.3, 0.5) * w)
             b = _snap(rng.uniform(0.3, 0.5) * h)
-            if w - a >= MIN_SIDE.get(ty, 2.5) and h - b >= MIN_SIDE.get(ty, 2.5) and a >= 1.0 and b >= 1.0:
+            if w - a >= MIN_SIDE.get(ty, 2.2) and h - b >= MIN_SIDE.get(ty, 2.2) and a >= 1.0 and b >= 1.0:
                 nx0 = cx - a if cx == x1 else x0
                 ny0 = cy - b if cy == y1 else y0
                 poly = poly.difference(box(nx0, ny0, nx0 + a, ny0 + b))

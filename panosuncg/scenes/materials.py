@@ -11,6 +11,7 @@ view outside the windows. A :class:`Material` maps it onto meshes at
 from __future__ import annotations
 
 import colorsys
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,20 +41,28 @@ class Material:
 # ----------------------------------------------------------------------------- noise
 
 def noise(rng: np.random.Generator, n: int, beta: float = 2.0, stretch: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
-    """Periodic fractal noise [n, n], zero mean, unit std.
+    """Periodic fractal noise float32 [n, n], zero mean, unit std.
 
     ``beta`` is the spectral exponent (0 white, 2 cloudy, 3+ smooth); ``stretch``
     (sx, sy) > 1 elongates features along that image axis (x = columns = u).
     """
-    w = rng.standard_normal((n, n))
+    w = rng.standard_normal((n, n), dtype=np.float32)
+    out = np.fft.irfft2(np.fft.rfft2(w) * _spectrum(n, float(beta), tuple(stretch)), s=(n, n))
+    out -= out.mean()
+    out /= out.std() + 1e-12
+    return out.astype(np.float32, copy=False)
+
+
+@functools.lru_cache(maxsize=64)
+def _spectrum(n: int, beta: float, stretch: tuple[float, float]) -> np.ndarray:
     fy = np.fft.fftfreq(n)[:, None] * n * stretch[1]
     fx = np.fft.rfftfreq(n)[None, :] * n * stretch[0]
     k = np.hypot(fx, fy)
     k[0, 0] = 1.0
     amp = k ** (-beta / 2)
     amp[0, 0] = 0.0
-    out = np.fft.irfft2(np.fft.rfft2(w) * amp, s=(n, n))
-    return (out - out.mean()) / (out.std() + 1e-12)
+    amp.setflags(write=False)
+    return amp.astype(np.float32)
 
 
 def _grid(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -68,7 +77,7 @@ def _lerp(a, b, t) -> np.ndarray:
 
 
 def _to_u8(img: np.ndarray) -> np.ndarray:
-    return np.round(np.clip(img, 0.0, 1.0) * 255.0).astype(np.uint8)
+    return (np.clip(img, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
 def hsv(h: float, s: float, v: float) -> tuple[float, float, float]:
@@ -139,7 +148,7 @@ def carpet(rng, n, base) -> np.ndarray:
 
 
 def plaster(rng, n, base) -> np.ndarray:
-    img = np.asarray(base) * (1 + 0.035 * noise(rng, n, 2.6) + 0.025 * noise(rng, n, 0.8))[..., None]
+    img = np.asarray(base, dtype=np.float32) * (1 + 0.04 * noise(rng, n, 2.2))[..., None]
     return _to_u8(img)
 
 
@@ -156,7 +165,7 @@ def wallpaper(rng, n, base, accent) -> np.ndarray:
     else:
         d = np.hypot((m * x) % 1 - 0.5, (m * y) % 1 - 0.5)
         t = np.clip((0.18 - d) * 25, 0, 1)
-    img = _lerp(base, accent, 0.8 * t) * (1 + 0.03 * noise(rng, n, 2.0))[..., None]
+    img = _lerp(base, accent, 0.45 * t) * (1 + 0.03 * noise(rng, n, 2.0))[..., None]
     return _to_u8(img)
 
 
@@ -278,6 +287,10 @@ FLOOR_BY_ROOM = {
 }
 
 
+# Materials of small parts: their textures are a quarter of the resolution.
+SMALL_PARTS = frozenset({"metal", "dark_metal", "screen", "soil", "pot", "lampshade", "ceramic", "plastic_white"})
+
+
 class MaterialLibrary:
     """The materials of one scene, created on demand by slot name, deterministically.
 
@@ -310,15 +323,20 @@ class MaterialLibrary:
 
     def _make(self, slot: str, room_type: str | None) -> Material:
         rng, n = self._rng(slot), self.px
+        if slot in SMALL_PARTS:
+            n = max(32, n // 4)
         h = self.hue
         base = slot.split("_")[0]
         if base == "wall":
             if room_type == "bathroom" and rng.random() < 0.7:
                 c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.2), rng.uniform(0.8, 0.95))
                 return Material(slot, "roughplastic", c, tiles(rng, n, c, (0.6, 0.6, 0.6)), 0.15, rng.uniform(0.6, 1.2))
-            c = hsv(h + rng.uniform(-0.12, 0.12), rng.uniform(0.03, 0.28), rng.uniform(0.72, 0.94))
-            if rng.random() < 0.3:
-                a = hsv(h + self.scheme, rng.uniform(0.15, 0.4), rng.uniform(0.5, 0.85))
+            if rng.random() < 0.45:  # white-ish walls
+                c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.06), rng.uniform(0.78, 0.9))
+            else:
+                c = hsv(h + rng.uniform(-0.18, 0.18), rng.uniform(0.06, 0.25), rng.uniform(0.62, 0.86))
+            if rng.random() < 0.22:
+                a = hsv(h + self.scheme, rng.uniform(0.1, 0.35), rng.uniform(0.45, 0.8))
                 return Material(slot, "diffuse", c, wallpaper(rng, n, c, a), 0.5, rng.uniform(0.4, 0.9))
             return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 1.5)
         if base == "floor":
