@@ -17,6 +17,7 @@ from panosuncg.bench import Report, image_metrics, leaderboard_markdown, rank, s
 from panosuncg.bench.metrics import NAMES
 from panosuncg.bench.pose import ate_errors, lsq_scale, rpe, scale_positions, umeyama_sim3
 from panosuncg.bench.synthetic import synthetic_poses, write_submission, write_synthetic_dataset
+from panosuncg.errors import PanosuncgError
 from panosuncg.geometry import cube_to_equi_np, equi_to_cube_np, make_pose
 
 
@@ -311,6 +312,11 @@ def test_poses_only_and_zip_submissions(gt_root, tmp_path):
     r = score(sub, gt_root)
     assert r.depth is None and r.pose["metrics"]["rpe_t"] < 1e-8 and r.options["pose_scale"] == "none"
     full = write_submission(gt_root, tmp_path / "full")
+    from panosuncg.fileio import write_depth_exr
+
+    one = full / "scene_00003" / "traj_01" / "depth" / "000002.npy"
+    write_depth_exr(one.with_suffix(".exr"), np.load(one))  # EXR members are read from the zip too
+    one.unlink()
     zpath = tmp_path / "full.zip"
     with zipfile.ZipFile(zpath, "w") as zf:  # one top folder, as `zip -r full.zip full/` makes
         for f in sorted(full.rglob("*")):
@@ -318,6 +324,17 @@ def test_poses_only_and_zip_submissions(gt_root, tmp_path):
     a, b = score(full, gt_root), score(zpath, gt_root)
     assert b.submission["format"] == "zip"
     assert a.depth["metrics"] == b.depth["metrics"] and a.pose["metrics"] == b.pose["metrics"]
+
+
+def test_frames_are_paired_by_name(gt_root, tmp_path):
+    sub = write_submission(gt_root, tmp_path / "s", with_poses=False)
+    depth = sub / "scene_00002" / "traj_01" / "depth"
+    a, b = np.load(depth / "000000.npy"), np.load(depth / "000003.npy")
+    np.save(depth / "000000.npy", b)
+    np.save(depth / "000003.npy", a)
+    r = score(sub, gt_root)
+    per = {k: v["metrics"]["abs_rel"] for k, v in r.depth["per_trajectory"].items()}
+    assert per.pop("scene_00002/traj_01") > 0.01 and max(per.values()) < 1e-6
 
 
 def test_cubemap_and_exr_predictions(gt_root, tmp_path):
@@ -368,6 +385,12 @@ def test_report_formats_and_leaderboard(gt_root, tmp_path):
     assert [r.method for _, r in rank(loaded, "delta1")] == ["good", "bad", "worse"]  # higher is better
     board = leaderboard_markdown(loaded, "rmse")
     assert board.index("| 1 | good") < board.index("| 2 | bad") < board.index("| 3 | worse")
+    assert [pos for pos, _ in rank(loaded, "rpe_t")] == [1, 1, 1]  # identical poses share the rank
+    loaded[0].dataset["manifest_sha256"] = "0" * 64
+    with pytest.raises(PanosuncgError, match="only reports of the same ground truth can be ranked"):
+        rank(loaded, "abs_rel")
+    with pytest.raises(PanosuncgError, match="unknown metric 'abs_rell'"):
+        rank(loaded, "abs_rell")
 
 
 def test_cli_score_and_leaderboard(gt_root, tmp_path, capsys):

@@ -96,16 +96,18 @@ def image_metrics(
     terms[0] /= g
     np.square(e, out=terms[2])
     np.divide(terms[2], g, out=terms[1])
-    d = np.log(p, out=terms[4])
-    d -= np.log(g)
+    r = p / g
+    d = np.log(r, out=terms[4])  # ln p - ln g, as ln(p / g)
     np.square(d, out=terms[3])
     np.abs(d, out=terms[5])
-    thr = np.maximum(p / g, g / p)
+    thr = np.maximum(r, np.divide(g, p, out=p), out=r)  # max(p/g, g/p); p is not needed after this
     row = np.empty((6 + len(DELTA_THRESHOLDS), h))
     row[:6] = terms.sum(axis=2)
     inv_row = w - n_row
+    hit = np.empty((h, w), np.bool_)
     for k, t in enumerate(DELTA_THRESHOLDS):
-        row[6 + k] = np.count_nonzero(thr < np.float32(t), axis=1) - inv_row  # invalid pixels have ratio 1
+        np.less(thr, np.float32(t), out=hit)
+        row[6 + k] = hit.view(np.uint8).sum(axis=1, dtype=np.int32) - inv_row  # invalid pixels have ratio 1
 
     k = max(1, min(seam_cols, w // 4))
     seam_sum = terms[0, :, :k].sum(axis=1, dtype=np.float64) + terms[0, :, -k:].sum(axis=1, dtype=np.float64)

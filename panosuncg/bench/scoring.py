@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg import __version__
 from panosuncg.bench import metrics, pose
 from panosuncg.bench.gt import GroundTruth, load_ground_truth
 from panosuncg.bench.problems import MAX_PROBLEMS, Problems
@@ -95,7 +94,7 @@ def _score_depth(src: Source, gt: GroundTruth, plan: Plan, opts: dict, workers: 
         if progress:
             from tqdm import tqdm
 
-            results = tqdm(results, total=n, desc="scoring depth", unit="frame")
+            results = tqdm(results, total=n, desc="depth frames", unit="frame")
         for i, r in enumerate(results):
             if isinstance(r, PanosuncgError):
                 problems.add(r.path or "", r.message)
@@ -229,5 +228,4 @@ def score(
         options=opts,
         depth=depth,
         pose=poses,
-        harness={"name": "panosuncg.bench", "version": __version__},
     )
