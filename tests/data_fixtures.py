@@ -22,7 +22,7 @@ import trimesh
 from panosuncg.fileio import sha256_file, write_json, write_text
 from panosuncg.geometry import level_camera_rotation, make_pose, write_tum
 
-FIXTURE_VERSION = 1
+FIXTURE_VERSION = 2
 CLASSES = [
     {"id": 0, "name": "unknown"},
     {"id": 1, "name": "wall"},
@@ -158,6 +158,7 @@ def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 
         "schema": 1,
         "generator": {"name": "panosuncg", "version": "fixture"},
         "config": {"name": "fixture", "render": {"height": height, "spp": spp}},
+        "resolved": {"scene": {"room": ROOM}, "trajectory": {"fps": FPS, "frames": frames}},
         "classes": CLASSES,
         "splits": splits,
         "scenes": scenes,

@@ -200,7 +200,7 @@ class PanoSequenceDataset(Dataset):
         if a.shape != shape or not ok:
             raise PanosuncgError(f"expected a valid {modality} frame of shape {shape}, got {a.dtype} {a.shape}", path)
         t = torch.from_numpy(a.astype(np.float32) / 255 if modality == "rgb" else a.astype(np.float32))
-        return t.permute(2, 0, 1) if t.ndim == 3 else t[None]
+        return t.permute(2, 0, 1).contiguous() if t.ndim == 3 else t[None]
 
     def _convert(self, x: Tensor, modality: str) -> Tensor:
         """Native [C, H, W] -> resized equirect [C, H', W'] or cube [6, C, w, w]."""

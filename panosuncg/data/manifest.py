@@ -1,7 +1,8 @@
 """Reading a built dataset's layout (SPEC section 5): the manifest, splits and frame files.
 
 ``dataset.json`` (schema 1, written by :mod:`panosuncg.render.manifest`) holds
-``schema, generator, config, classes, splits, scenes, trajectories, modalities, files``;
+``schema, generator, config, resolved, classes, splits, scenes, trajectories, modalities,
+files``;
 ``trajectories`` maps ``"scene/traj"`` to ``{"frames", "height", "width", "camera"}`` and
 ``files`` maps every other file's root-relative path to its sha256. Every function
 here raises :class:`PanosuncgError` naming the file or key and what is wrong.
@@ -14,12 +15,10 @@ import re
 from pathlib import Path
 
 from panosuncg.errors import PanosuncgError
-from panosuncg.fileio import read_json
+from panosuncg.render.manifest import MANIFEST
+from panosuncg.render.manifest import read_manifest as _read_keys
 
-MANIFEST = "dataset.json"
-SCHEMA_VERSION = 1
 SPLITS = ("train", "val", "test")
-KEYS = ("schema", "generator", "config", "classes", "splits", "scenes", "trajectories", "modalities", "files")
 EXT = {"rgb": "png", "depth": "exr", "normal": "exr", "semantic": "png", "instance": "png"}
 REQUIRED_MODALITIES = ("rgb", "depth")
 CAMERAS = ("equirect", "cubemap")
@@ -36,7 +35,9 @@ def _is_int(x, lo: int = 0) -> bool:
 
 
 def read_manifest(root: str | os.PathLike) -> dict:
-    """Load ``root/dataset.json`` and validate its structure (not the files it lists).
+    """Load ``root/dataset.json`` and validate its structure (not the files it lists):
+    :func:`panosuncg.render.manifest.read_manifest`'s key and schema check, then the types
+    and values of ``splits``, ``classes``, ``modalities``, ``trajectories`` and ``files``.
 
     Returns:
         The manifest dict; each trajectory entry gains ``"camera": "equirect"`` when absent.
@@ -45,14 +46,7 @@ def read_manifest(root: str | os.PathLike) -> dict:
         an unsupported schema version, or a trajectory whose scene is not in ``scenes``.
     """
     path = Path(root) / MANIFEST
-    m = read_json(path)
-    if not isinstance(m, dict):
-        raise PanosuncgError("manifest must be a JSON object", path)
-    missing = [k for k in KEYS if k not in m]
-    if missing:
-        raise PanosuncgError(f"manifest lacks keys {missing}", path)
-    if m["schema"] != SCHEMA_VERSION:
-        raise PanosuncgError(f"manifest schema {m['schema']!r} is not supported (expected {SCHEMA_VERSION})", path)
+    m = _read_keys(root)  # the writer's own check: JSON, every key present, schema version
     splits = m["splits"]
     if not isinstance(splits, dict) or set(splits) != set(SPLITS):
         raise _fail("splits", f"must map exactly {list(SPLITS)} to scene lists", path)

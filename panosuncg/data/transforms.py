@@ -30,8 +30,8 @@ def resize_image(x: Tensor, height: int) -> Tensor:
     h, w = x.shape[-2:]
     if (h, w) == size:
         return x
-    if h % height == 0 and w % size[1] == 0:
-        return F.interpolate(x, size=size, mode="area")
+    if h % height == 0 and w % size[1] == 0:  # area = block mean; avg_pool2d is the fast kernel for it
+        return F.avg_pool2d(x, kernel_size=(h // height, w // size[1]))
     return F.interpolate(x, size=size, mode="bilinear", align_corners=False, antialias=height < h)
 
 
