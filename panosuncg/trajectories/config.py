@@ -31,6 +31,9 @@ class TrajectoryConfig(BaseModel):
         (1.35, 1.6), description="camera height above the floor, drawn per trajectory (m)"
     )
     orientation: Orientation = Field("heading", description="heading | fixed | handheld")
+    min_turn_radius: float = Field(
+        0.1, ge=0, description="sharpest bend of the path (m); planned paths with a tighter one are re-planned"
+    )
     max_yaw_rate: float = Field(
         math.radians(45.0), gt=0, description="bound on the heading's turn rate (rad/s)"
     )
@@ -83,6 +86,11 @@ class TrajectoryConfig(BaseModel):
     def step(self) -> float:
         """Distance between consecutive frames (m)."""
         return self.speed / self.fps
+
+    @property
+    def max_turn(self) -> float:
+        """Largest change of travel direction between consecutive frame steps (rad)."""
+        return math.pi if self.min_turn_radius <= self.step / 2 else 2 * math.asin(self.step / (2 * self.min_turn_radius))
 
     @property
     def obstacle_high(self) -> float:

@@ -43,6 +43,7 @@ log = logging.getLogger(__name__)
 
 _ATTEMPTS = 8  # starts tried per trajectory before giving up
 _EXACT_EPS = 0.005  # push-out target beyond the clearance (m)
+_GOAL_TRIES = 24  # goal candidates whose paths are checked for retracing
 
 
 def free_space_for(mesh: trimesh.Trimesh, config: TrajectoryConfig) -> FreeSpace:
@@ -93,8 +94,7 @@ def smooth_path(
     if sigma <= 0 or len(raw) < 3:
         return raw
     s = sigma / ds
-    curve = gaussian_filter1d(raw, s, axis=0, mode="nearest")
-    curve[0], curve[-1] = raw[0], raw[-1]
+    curve = _smooth_keep_ends(raw, s)
     for _ in range(iterations):
         short = np.clip(threshold + 0.25 * fs.cell - fs.distance_at(curve), 0.0, None)
         if not (short > 0.25 * fs.cell).any():
@@ -113,6 +113,16 @@ def smooth_path(
         alpha *= 1.0 - np.maximum(w / w.max(), zone)
         curve = raw + alpha[:, None] * (smooth - raw)
     return curve
+
+
+def _smooth_keep_ends(x: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian smoothing [K, D] along axis 0, padded by point reflection about each end,
+    which keeps the end points and the end tangents (no hook at the ends)."""
+    pad = min(int(np.ceil(4 * sigma)), len(x) - 1)
+    head = 2 * x[0] - x[pad:0:-1]
+    tail = 2 * x[-1] - x[-2:-pad - 2:-1]
+    y = gaussian_filter1d(np.concatenate([head, x, tail]), sigma, axis=0, mode="nearest")
+    return y[pad:pad + len(x)]
 
 
 def resample_polyline(xy: np.ndarray, ds: float) -> np.ndarray:
@@ -142,6 +152,13 @@ def constant_speed(curve: np.ndarray, step: float, frames: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, curve[:, k]) for k in range(curve.shape[1])])
 
 
+def turn_angles(points: np.ndarray) -> np.ndarray:
+    """Change of planar travel direction [N-2] (rad, in [0, pi]) between consecutive steps of points [N, >=2]."""
+    d = np.diff(points[:, :2], axis=0)
+    a = np.arctan2(d[:, 1], d[:, 0])
+    return np.abs(np.angle(np.exp(1j * np.diff(a))))
+
+
 def push_out(mesh: trimesh.Trimesh, points: np.ndarray, clearance: float, iterations: int = 4) -> np.ndarray:
     """Move points [K, 3] horizontally away from the mesh until each is ``clearance`` from it (exact)."""
     p = points.copy()
@@ -156,6 +173,22 @@ def push_out(mesh: trimesh.Trimesh, points: np.ndarray, clearance: float, iterat
         idx = np.nonzero(bad)[0][ok]
         p[idx, :2] += v[ok] / n[ok] * (clearance + 2 * _EXACT_EPS - d[idx])[:, None]
     return p
+
+
+def _join_legs(route: np.ndarray, path: np.ndarray, last_leg: int) -> np.ndarray:
+    """Append grid path [P, 2] (starting at route[-1]) to route [R, 2] without doubling back:
+    where the new leg returns along the previous one (out of a dead end, say), the
+    largest loop between cells at most 3 apart, ``route[last_leg:]`` and the new leg,
+    is cut out (the smoother and the checks that follow see the short straight joint)."""
+    gap = np.abs(route[last_leg:, None, :] - path[None, :, :]).max(axis=2)  # Chebyshev, cells
+    i, j = np.nonzero(gap <= 3)
+    i = i + last_leg
+    back = len(route) - 1 - i
+    loop = (back > 3) & (j > 3)  # near the joint itself everything is close
+    if not loop.any():
+        return np.concatenate([route, path[1:]])
+    k = int(np.argmax(np.where(loop, back + j, -1)))
+    return np.concatenate([route[: i[k] + 1], path[j[k] + 1:]])
 
 
 def free_space_regions(dist: np.ndarray, safe: np.ndarray, cell: float, merge: float):
@@ -266,6 +299,8 @@ class Planner:
             through_door = k in door_slots
             traj = None
             for attempt in range(_ATTEMPTS):
+                if traj is not None and len(traj) == cfg.frames:
+                    break
                 if through_door:
                     a, b, rc = self.doors[door_order[(len(starts) + attempt) % len(door_order)]]
                     if rng.random() < 0.5:
@@ -274,14 +309,16 @@ class Planner:
                 else:
                     room = room_order[(n_room + attempt) % len(room_order)] if room_order else None
                     start, goal = self._room_start(room, starts, rng), None
-                traj = self._make(k, seed, start, goal, rng, scene_id, through_door)
-                if traj is not None:
-                    break
+                t = self._make(k, seed, start, goal, rng, scene_id, through_door)
+                if t is not None and (traj is None or len(t) > len(traj)):
+                    traj = t
             if traj is None:
                 raise PanosuncgError(
                     f"could not plan trajectory {k} of at least {cfg.min_frames} frames with "
                     f"{cfg.clearance} m clearance after {_ATTEMPTS} attempts"
                 )
+            for w in traj.meta["warnings"]:
+                log.warning(w)
             n_room += not through_door
             starts.append(traj.positions[0, :2])
             rc = np.rint(self.fs.to_grid(traj.positions)).astype(int)
@@ -313,7 +350,8 @@ class Planner:
                 band = inroom & (g >= 0.8 * far)
             if not band.any():
                 return door
-            cells = np.argwhere(band)
+            roomy = band & (self.fs.dist >= np.percentile(self.fs.dist[band], 60))
+            cells = np.argwhere(roomy)
             return tuple(cells[rng.integers(len(cells))])
 
         return pick(a, 0.35 * L, 0.55 * L), pick(b, 0.6 * L, 0.9 * L)
@@ -336,91 +374,158 @@ class Planner:
         return g
 
     def _route(self, start: tuple, goal: tuple | None, rng: np.random.Generator) -> np.ndarray:
-        """Grid cells [M, 2] of a chain of shortest-path legs from ``start``, long enough for a trajectory."""
-        cfg = self.config
-        need = self.length * 1.1 + cfg.smoothing + 0.2
-        cells = [np.array([start])]
+        """Grid cells [M, 2] of a chain of shortest-path legs from ``start``, long enough for a trajectory.
+
+        Each new leg may not start by going back the way the last one came (its last
+        0.5 m, widened, is blocked unless that leaves nowhere to go), so legs join
+        without U-turns.
+        """
+        cfg, cell = self.config, self.fs.cell
+        # Long enough that the trajectory ends well before the route's own (unsmoothed) end.
+        need = self.length * 1.1 + 4 * cfg.smoothing + 0.5
+        route = np.array([start])
         visited = np.zeros(self.fs.shape, dtype=bool)
-        length, cur = 0.0, start
+        length, cur, last_leg = 0.0, start, 0
         for _ in range(cfg.max_legs):
             remaining = need - length
             win = self._window(cur, remaining * 1.2 + 1.0, goal)
             off = np.array([win[0].start, win[1].start])
-            mcp = MCP_Geometric(self.cost[win])
-            costs, _ = mcp.find_costs([tuple(np.asarray(cur) - off)])
+            here = tuple(np.asarray(cur) - off)
+            mcp, costs = self._leg_costs(self.cost[win], here, route - off)
             if goal is None:
-                heading = None
-                if sum(len(c) for c in cells) > 4:
-                    tail = np.concatenate(cells)[-int(0.5 / self.fs.cell) - 1:]
-                    heading = tail[-1] - tail[0]
-                goal = self._choose_goal(costs * self.fs.cell, visited[win], self.taken[win], remaining,
-                                         np.asarray(cur) - off, heading, rng)
-                if goal is None:
+                heading = route[-1] - route[-int(0.5 / cell) - 1] if len(route) > int(0.5 / cell) else None
+                cands = self._goal_candidates(costs * cell, visited[win], self.taken[win], self.fs.dist[win],
+                                              remaining, np.asarray(here), heading, rng)
+                if cands is None:
                     break
-                goal = tuple(np.asarray(goal) + off)
-            if not np.isfinite(costs[tuple(np.asarray(goal) - off)]):
+                path = self._least_retracing(mcp, cands, visited[win], here) + off
+            elif np.isfinite(costs[tuple(np.asarray(goal) - off)]):
+                path = np.asarray(mcp.traceback(tuple(np.asarray(goal) - off))) + off
+            else:
                 break
-            path = np.asarray(mcp.traceback(tuple(np.asarray(goal) - off))) + off
             if len(path) < 2:
                 break
-            cells.append(path[1:])
+            joined = _join_legs(route, path, last_leg)
+            last_leg = min(len(route) - 1, len(joined) - 1)
+            route = joined
             visited[tuple(path.T)] = True
-            length += float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) * self.fs.cell
+            length = float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum()) * cell
             cur, goal = tuple(path[-1]), None
             if length >= need:
                 break
-        return np.concatenate(cells, axis=0)
+        return route
 
-    def _choose_goal(self, g: np.ndarray, visited: np.ndarray, taken: np.ndarray, remaining: float,
-                     cur: np.ndarray, heading: np.ndarray | None, rng: np.random.Generator):
-        """A random goal among the best ones in a window: far along the paths (up to
-        ``remaining``), away from this route's cells (``visited``) and, less so, from
-        earlier trajectories' (``taken``), and ahead of the current ``heading`` (row, col)
-        rather than behind it (no U-turns)."""
+    def _leg_costs(self, cost: np.ndarray, here: tuple, route: np.ndarray):
+        """(MCP, cumulative costs) from ``here`` in a window, with the route's tail behind blocked."""
+        n_tail = int(0.5 / self.fs.cell)
+        if len(route) > 2:
+            tail = route[-n_tail - 1:-1]
+            # Skip the tail's first 5 cells so the block, widened by 3, leaves room to turn.
+            tail = tail[((tail >= 0) & (tail < cost.shape)).all(axis=1)
+                        & (((tail - np.asarray(here)) ** 2).sum(axis=1) > 25)]
+            behind = np.zeros(cost.shape, dtype=bool)
+            behind[tuple(tail.T)] = True
+            behind = ndimage.binary_dilation(behind, iterations=3)
+            blocked = np.where(behind, np.inf, cost)
+            mcp = MCP_Geometric(blocked)
+            costs, _ = mcp.find_costs([here])
+            if (np.isfinite(costs).sum()) * self.fs.cell**2 > 0.5:  # somewhere to go ahead
+                return mcp, costs
+        mcp = MCP_Geometric(cost)
+        return mcp, mcp.find_costs([here])[0]
+
+    def _goal_candidates(self, g: np.ndarray, visited: np.ndarray, taken: np.ndarray, dist: np.ndarray,
+                         remaining: float, cur: np.ndarray, heading: np.ndarray | None,
+                         rng: np.random.Generator):
+        """Goal cells [K, 2] in a window, best first (the best ones shuffled): far along the
+        paths (up to ``remaining``), away from this route's cells (``visited``) and, less
+        so, earlier trajectories' (``taken``), ahead of the ``heading`` (row, col), and
+        in the open (clearance ``dist``) rather than in pockets."""
         reach = np.isfinite(g) & (g > 2 * self.fs.cell)
         if not reach.any():
             return None
+        if (reach & (dist >= self.threshold + 0.15)).any():
+            reach &= dist >= self.threshold + 0.15
         score = np.minimum(g, remaining) / remaining
         for mask, weight in ((visited, 0.5), (taken, 0.25)):
             if mask.any():
                 d = ndimage.distance_transform_edt(~mask) * self.fs.cell
                 score = score + weight * np.minimum(d, remaining) / remaining
+        ahead = np.ones(g.shape, dtype=bool)
         if heading is not None and np.linalg.norm(heading) > 0:
             rows, cols = np.indices(g.shape)
             v = np.stack([rows - cur[0], cols - cur[1]], axis=-1).astype(float)
             cos = (v @ heading) / np.maximum(np.linalg.norm(v, axis=-1) * np.linalg.norm(heading), 1e-9)
             score = score + 0.5 * cos
+            ahead = cos >= 0.0
         score = np.where(reach, score, -np.inf)
-        cand = np.argwhere(score >= 0.9 * score.max())
-        return tuple(cand[rng.integers(len(cand))])
+        # Best ahead, then best anywhere, then the rest by score.
+        groups = []
+        for mask in (ahead & reach, reach):
+            if mask.any():
+                best = mask & (score >= 0.9 * score[mask].max())
+                cells = np.argwhere(best)
+                groups.append(cells[rng.permutation(len(cells))][: _GOAL_TRIES // 3])
+        rest = np.argwhere(reach & (score < 0.9 * score.max()))
+        groups.append(rest[np.argsort(-score[tuple(rest.T)], kind="stable")][: _GOAL_TRIES // 3])
+        return np.concatenate(groups)
+
+    @staticmethod
+    def _least_retracing(mcp, cands: np.ndarray, visited: np.ndarray, here: tuple) -> np.ndarray:
+        """The first candidate's path that stays off the route so far (else the one that overlaps least)."""
+        near = ndimage.binary_dilation(visited, iterations=6)
+        rows, cols = np.indices(visited.shape)
+        near &= (rows - here[0]) ** 2 + (cols - here[1]) ** 2 > 64
+        best, best_overlap = None, np.inf
+        for c in cands:
+            path = np.asarray(mcp.traceback(tuple(c)))
+            overlap = near[tuple(path.T)].mean()
+            if overlap < 0.2:
+                return path
+            if overlap < best_overlap:
+                best, best_overlap = path, overlap
+        return best
 
     # -- one trajectory ------------------------------------------------------------------
     def _make(self, k: int, seed: int, start: tuple, goal: tuple | None, rng: np.random.Generator,
               scene_id: str | None, through_door: bool) -> Trajectory | None:
+        """One trajectory from ``start``, or None. It is cut short before a bend tighter than
+        ``min_turn_radius`` (the caller prefers full-length attempts); None if that leaves
+        fewer than ``min_frames`` frames or a frame fails the exact mesh check even after repair."""
         cfg, fs = self.config, self.fs
         cells = self._route(start, goal, rng)
         curve = smooth_path(fs.to_world(cells), fs, self.threshold, cfg.smoothing, fs.cell / 2)
         height = float(rng.uniform(*cfg.height_range))
         dense = np.column_stack([curve, np.full(len(curve), height)])
-        n_frames = len(constant_speed(dense, cfg.step, cfg.frames))
-        if n_frames < cfg.min_frames:
+        # Orientation noise is drawn for every attempt so the stream does not depend on the model.
+        jitter = smooth_noise(cfg.frames, cfg.fps, cfg.jitter_time, rng, 3)
+        points = self._frames(dense)
+        if points is None:
             return None
-        # Orientation noise is drawn for every trajectory so the stream does not depend on the model.
-        jitter = smooth_noise(cfg.frames, cfg.fps, cfg.jitter_time, rng, 3)[:n_frames]
-        T_wc = camera_poses(cfg, constant_speed(dense, cfg.step, cfg.frames), jitter)
-        violations = validate_trajectory(self.mesh, T_wc, cfg.clearance, cfg.floor_tolerance)
+        T_wc = camera_poses(cfg, points, jitter[: len(points)])
         repaired = False
-        if violations:
-            dense = push_out(self.mesh, dense, cfg.clearance + (3 * cfg.jitter_height if cfg.orientation == "handheld" else 0))
-            points = constant_speed(dense, cfg.step, cfg.frames)
-            jitter = jitter[: len(points)]
-            T_wc = camera_poses(cfg, points, jitter)
-            violations = validate_trajectory(self.mesh, T_wc, cfg.clearance, cfg.floor_tolerance)
+        if validate_trajectory(self.mesh, T_wc, cfg.clearance, cfg.floor_tolerance):
+            lift = 3 * cfg.jitter_height if cfg.orientation == "handheld" else 0.0
+            points = self._frames(push_out(self.mesh, dense, cfg.clearance + lift))
+            if points is None:
+                return None
+            T_wc = camera_poses(cfg, points, jitter[: len(points)])
             repaired = True
-            if violations or len(points) < cfg.min_frames:
+            violations = validate_trajectory(self.mesh, T_wc, cfg.clearance, cfg.floor_tolerance)
+            if violations:
                 log.debug("trajectory %d: %d violations after repair; trying another start", k, len(violations))
                 return None
         return self._finish(k, seed, T_wc, height, scene_id, through_door, repaired)
+
+    def _frames(self, dense: np.ndarray) -> np.ndarray | None:
+        """Constant-speed frame positions [N, 3] along a dense curve, cut before the first bend
+        tighter than the configured radius; None if fewer than ``min_frames`` remain."""
+        cfg = self.config
+        points = constant_speed(dense, cfg.step, cfg.frames)
+        sharp = np.nonzero(turn_angles(points) > cfg.max_turn)[0]
+        if len(sharp):
+            points = points[: sharp[0] + 2]
+        return points if len(points) >= cfg.min_frames else None
 
     def _finish(self, k, seed, T_wc, height, scene_id, through_door, repaired) -> Trajectory:
         cfg = self.config
@@ -429,10 +534,8 @@ class Planner:
         nseed = noise_seed(seed, k)
         warnings = []
         if n < cfg.frames:
-            msg = (f"trajectory {k}: only {n} of {cfg.frames} frames fit in the free space "
-                   f"with {cfg.clearance} m clearance")
-            log.warning(msg)
-            warnings.append(msg)
+            warnings.append(f"trajectory {k}: only {n} of {cfg.frames} frames fit in the free space "
+                            f"with {cfg.clearance} m clearance")
         rc = np.rint(self.fs.to_grid(T_wc[:, :3, 3])).astype(int)
         rc = np.clip(rc, 0, np.array(self.fs.shape) - 1)
         labels = self.regions[rc[:, 0], rc[:, 1]]
