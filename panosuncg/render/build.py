@@ -254,24 +254,34 @@ class BuildReport:
     peak_rss_mib: dict[int, float] = field(default_factory=dict)  # per worker pid
 
 
+def resolved_config(cfg: BuildConfig) -> dict:
+    """The scene and planner parameters the build really uses (presets expanded), so that
+    an edited preset cannot silently change a dataset or a resumed build."""
+    return {"scene": cfg.scene_config().model_dump(mode="json"),
+            "trajectory": cfg.trajectory_config().model_dump(mode="json")}
+
+
 def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> None:
-    conf = cfg.model_dump(mode="json")
+    here = {"config": cfg.model_dump(mode="json"), "resolved": resolved_config(cfg)}
     state = out / STATE
     if out.exists() and any(out.iterdir()):
-        prev = read_json(state)["config"] if state.exists() else (
-            read_json(out / MANIFEST)["config"] if (out / MANIFEST).exists() else None)
-        if prev is None:
+        src = state if state.exists() else out / MANIFEST
+        if not src.exists():
             raise PanosuncgError("output folder is not empty and holds no panosuncg build", out)
         if not resume:
             raise PanosuncgError("output folder already holds a build; pass --resume to finish or verify it", out)
-        if prev != conf:
+        prev = read_json(src)
+        if prev.get("config") != here["config"]:
             raise PanosuncgError("--resume with a different config than the build was started with", out)
+        if prev.get("resolved") != here["resolved"]:
+            raise PanosuncgError("--resume: the scene or trajectory presets changed since the build started", out)
     out.mkdir(parents=True, exist_ok=True)
     shutil.rmtree(out / STAGING, ignore_errors=True)
     for tmp in out.rglob(".*.tmp*"):  # leftovers of writes killed mid-way
         if tmp.is_file():
             tmp.unlink()
-    write_json(state, {"config": conf})
+    write_json(state, here)
+    (out / MANIFEST).unlink(missing_ok=True)  # present only once the build is complete
 
 
 def build(
@@ -358,7 +368,7 @@ def build(
         raise PanosuncgError(
             f"{len(report.failures)} task(s) failed after {config.compute.retries} retries ({head}); "
             "finished work is kept, rerun with --resume", out)
-    manifest = make_manifest(conf, class_table(), splits, scenes_meta, dict(sorted(traj_meta.items())),
+    manifest = make_manifest(conf, resolved_config(config), class_table(), splits, scenes_meta, dict(sorted(traj_meta.items())),
                              list(config.render.modalities), files)
     write_json(out / MANIFEST, manifest)
     (out / STATE).unlink(missing_ok=True)

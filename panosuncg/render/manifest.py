@@ -6,6 +6,8 @@ Keys (all always present)::
       "schema": 1,
       "generator": {"name": "panosuncg", "version": "0.1.0"},
       "config": {...},                 # the full BuildConfig (panosuncg.render.config)
+      "resolved": {"scene": {...}, "trajectory": {...}},  # SceneConfig / TrajectoryConfig
+                                       # the build used, presets expanded
       "classes": [{"id": 0, "name": "unknown"}, ...],     # semantic class table
       "splits": {"train": ["scene_00000", ...], "val": [...], "test": [...]},
       "scenes": {"scene_00000": {"seed": 0, "split": "train",
@@ -34,11 +36,12 @@ from panosuncg.fileio import read_json
 
 SCHEMA_VERSION = 1
 MANIFEST = "dataset.json"
-KEYS = ("schema", "generator", "config", "classes", "splits", "scenes", "trajectories", "modalities", "files")
+KEYS = ("schema", "generator", "config", "resolved", "classes", "splits", "scenes", "trajectories", "modalities", "files")
 
 
 def make_manifest(
     config: dict,
+    resolved: dict,
     classes: list[dict],
     splits: dict[str, list[str]],
     scenes: dict[str, dict],
@@ -51,6 +54,7 @@ def make_manifest(
         "schema": SCHEMA_VERSION,
         "generator": {"name": "panosuncg", "version": __version__},
         "config": config,
+        "resolved": resolved,
         "classes": classes,
         "splits": {k: list(splits.get(k, [])) for k in ("train", "val", "test")},
         "scenes": scenes,
