@@ -1,8 +1,8 @@
 """scene.glb: one glTF node per SceneObject, named ``<class>#<instance>/<part>``.
 
 glTF is y up: glTF (x, y, z) = world (x, z, -y) (a proper rotation, so winding is
-kept; Blender undoes it on import). Node extras carry ``semantic``, ``instance``
-and ``class``; textures are embedded PNGs with the materials' UVs.
+kept; Blender undoes it on import). Mesh extras carry ``semantic``, ``instance``,
+``class`` and, for emitters, the linear ``emission`` radiance; textures are embedded PNGs with the materials' UVs.
 """
 
 from __future__ import annotations
@@ -50,6 +50,8 @@ def to_trimesh_scene(scene):
                                visual=TextureVisuals(uv=uv, material=cache[key]))
         mesh.metadata = {"semantic": int(o.semantic), "instance": int(o.instance),
                          "class": CLASS_NAME.get(o.semantic, "unknown")}
+        if o.emission is not None:
+            mesh.metadata["emission"] = [float(c) for c in o.emission]
         ts.add_geometry(mesh, node_name=o.name, geom_name=o.name)
     return ts
 

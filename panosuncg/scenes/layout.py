@@ -101,8 +101,9 @@ def _segments(geom) -> list[tuple[np.ndarray, np.ndarray]]:
     segs = []
     for line in getattr(merged, "geoms", [merged]):
         c = np.asarray(line.coords)
-        keep = [0] + [i for i in range(1, len(c) - 1)
-                      if abs(np.cross(c[i] - c[i - 1], c[i + 1] - c[i])) > 1e-9] + [len(c) - 1]
+        d0, d1 = c[1:-1] - c[:-2], c[2:] - c[1:-1]
+        turn = np.abs(d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0]) > 1e-9
+        keep = [0, *(np.nonzero(turn)[0] + 1), len(c) - 1]
         c = c[keep]
         segs += [(c[i], c[i + 1]) for i in range(len(c) - 1)]
     return segs
