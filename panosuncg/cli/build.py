@@ -34,16 +34,21 @@ def command(config: str, out: str, resume: bool, workers: int | None, scheduler:
     cfg = load_build_config(config)
     columns = (TextColumn("frames"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"),
                TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
-    with Progress(*columns) as bar:
-        task = bar.add_task("build", total=None, rate="")
+    bar = Progress(*columns)
+    task = bar.add_task("build", total=None, rate="")
 
-        def progress(done: int, expected: int) -> None:
-            t = bar.tasks[0]
-            rate = f"{done / t.elapsed:.2f} frames/s" if t.elapsed and done else ""
-            bar.update(task, completed=done, total=expected, rate=rate)
+    def progress(done: int, expected: int) -> None:
+        if not bar.live.is_started:  # start drawing once the output folder was accepted
+            bar.start()
+        t = bar.tasks[0]
+        rate = f"{done / t.elapsed:.2f} frames/s" if t.elapsed and done else ""
+        bar.update(task, completed=done, total=expected, rate=rate)
 
+    try:
         report = build(cfg, out, resume=resume, workers=workers, scheduler=scheduler, threads=threads,
                        on_progress=progress)
+    finally:
+        bar.stop()
     peak = max(report.peak_rss_mib.values(), default=0.0)
     click.echo(f"built {cfg.name!r}: {report.frames} frames in {report.seconds:.1f} s "
                f"(peak worker memory {peak:.0f} MiB) -> {report.out}")
