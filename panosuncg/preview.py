@@ -72,7 +72,7 @@ def contact_sheet(root: str | os.PathLike, scene: str, traj: str, out: str | os.
     vmax = max(float(np.percentile(d[d > 0], 99)) if (d > 0).any() else 1.0 for d in depths)
     cols = ["rgb", "depth", "normal", "semantic"]
     h, w = depths[0].shape
-    fig, axes = plt.subplots(len(pick), 4, figsize=(4 * 3.2, len(pick) * 1.75 + 0.6), squeeze=False)
+    fig, axes = plt.subplots(len(pick), 4, figsize=(4 * 3.0, len(pick) * 1.6 + 1.2), squeeze=False, layout="constrained")
     for r, (f, d) in enumerate(zip(pick, depths, strict=True)):
         panels = [read_png(base / "rgb" / f"{f}.png"), None, None, None]
         normal_path, sem_path = base / "normal" / f"{f}.exr", base / "semantic" / f"{f}.png"
@@ -147,14 +147,13 @@ def top_down_map(root: str | os.PathLike, scene: str, out: str | os.PathLike) ->
     Returns:
         False when the scene's files are not in the dataset (nothing written).
     """
-    from panosuncg.geometry import read_tum
     from panosuncg.scenes import load_scene
-    from panosuncg.trajectories import plot_trajectories
+    from panosuncg.trajectories import load_trajectory, plot_trajectories
 
     root = Path(root)
     scene_dir = root / "scenes" / scene
     if not (scene_dir / "scene.json").exists():
         return False
-    trajs = [read_tum(p)[1] for p in sorted((root / scene).glob("traj_*/poses.txt"))]
-    plot_trajectories(load_scene(scene_dir).mesh(), trajs, out)
+    dirs = sorted(p.parent for p in (root / scene).glob("traj_*/poses.txt"))
+    plot_trajectories(load_scene(scene_dir).mesh(), [load_trajectory(d) for d in dirs], out, labels=[d.name for d in dirs])
     return True
