@@ -125,21 +125,21 @@ def main() -> None:
         table = __import__("json").loads((root / "gt" / "dataset.json").read_text())["trajectories"]
 
         load0 = os.getloadavg()[0]
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         ref = naive(root, table)
-        t_naive = time.perf_counter() - t
-        t = time.perf_counter()
+        t_naive, c_naive = time.perf_counter() - t, time.process_time() - c
+        t, c = time.perf_counter(), time.process_time()
         report = score(root / "sub", root / "gt", workers=args.workers)
-        t_ours = time.perf_counter() - t
+        t_ours, c_ours = time.perf_counter() - t, time.process_time() - c
         load1 = os.getloadavg()[0]
 
         ours = report.depth["metrics"]
         for k, v in ref.items():
             assert abs(ours[k] - v) <= 1e-4 * abs(v) + 1e-7, (k, ours[k], v)
         f = args.frames
-        print(f"naive per-image loop : {t_naive:7.1f} s  ({1e3 * t_naive / f:.1f} ms/frame, 7 metrics, no checks)")
-        print(f"panosuncg score      : {t_ours:7.1f} s  ({1e3 * t_ours / f:.1f} ms/frame, validation + 24 metrics + poses)")
-        print(f"speed-up             : {t_naive / t_ours:.2f}x   (load average {load0:.1f} before, {load1:.1f} after)")
+        print(f"naive per-image loop : wall {t_naive:7.1f} s, CPU {c_naive:7.1f} s  ({1e3 * t_naive / f:.1f} ms/frame; 7 metrics, no checks)")
+        print(f"panosuncg score      : wall {t_ours:7.1f} s, CPU {c_ours:7.1f} s  ({1e3 * t_ours / f:.1f} ms/frame; validation, 24 metrics, poses)")
+        print(f"ratio naive / panosuncg: wall {t_naive / t_ours:.2f}x, CPU {c_naive / c_ours:.2f}x  (load average {load0:.1f} before, {load1:.1f} after)")
         if f != 4000:
             print(f"linear extrapolation to 4000 frames: naive {t_naive * 4000 / f:.1f} s, panosuncg {t_ours * 4000 / f:.1f} s")
         print("seven Table 1 metrics agree to 1e-4:", ", ".join(f"{k} {v:.4f}" for k, v in ref.items()))
