@@ -39,11 +39,16 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "trajectories"
 
 
 def brute_clearance(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
-    """Exact point-to-mesh distance by testing every (point, triangle) pair: no spatial index."""
+    """Exact point-to-mesh distance, testing every triangle whose bounding box is not
+    farther than the nearest box's far corner (a superset of the nearest): no spatial index."""
     tri = mesh.triangles
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
     out = np.empty(len(points))
     for i, p in enumerate(points):
-        cp = trimesh.triangles.closest_point(tri, np.tile(p, (len(tri), 1)))
+        near = np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0), axis=1)  # box distance <= true
+        far = np.linalg.norm(np.maximum(np.abs(lo - p), np.abs(hi - p)), axis=1)  # box far corner >= true
+        cand = near <= far.min()
+        cp = trimesh.triangles.closest_point(tri[cand], np.tile(p, (int(cand.sum()), 1)))
         out[i] = np.linalg.norm(cp - p, axis=1).min()
     return out
 
@@ -427,3 +432,17 @@ def test_config_rejects_unknown_and_unsafe_fields():
         TrajectoryConfig(height_range=(0.3, 1.0))
     assert TrajectoryConfig().step == pytest.approx(0.1)
 
+
+
+def test_generated_apartment_trajectories_are_clear_and_cross_doors(tmp_path):
+    from panosuncg.scenes import generate_scene, load_preset, save_scene
+
+    scene = generate_scene(0, load_preset("apartment"))
+    save_scene(scene, tmp_path / "scene_00000")
+    trajs = plan_trajectories(tmp_path / "scene_00000", 3, seed=0, config=TrajectoryConfig(frames=30))
+    mesh = scene.mesh()
+    for tr in trajs:
+        assert len(tr) == 30 and tr.meta["scene"] == "scene_00000"
+        assert brute_clearance(mesh, tr.positions).min() >= 0.35
+        assert not segments_hit(mesh, tr.positions).any()
+    assert sum(tr.meta["planner"]["crosses_door"] for tr in trajs) >= 1

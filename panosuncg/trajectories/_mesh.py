@@ -27,7 +27,7 @@ def as_mesh(obj) -> tuple[trimesh.Trimesh, str | None]:
         if path.is_dir():
             from panosuncg.scenes import load_scene
 
-            return as_mesh(load_scene(path))
+            return as_mesh(load_scene(path))[0], path.name
         if not path.is_file():
             raise PanosuncgError("no such scene directory or mesh file", path)
         try:

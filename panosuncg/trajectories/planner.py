@@ -280,8 +280,11 @@ class Planner:
         )
         self.regions, self.doors = free_space_regions(dist, self.safe, self.fs.cell, config.region_merge)
         area = np.bincount(self.regions.ravel())[1:] * self.fs.cell**2
-        self.rooms = [int(i) + 1 for i in np.argsort(-area, kind="stable") if area[i] >= 0.25]
         self.length = (config.frames - 1) * config.step  # target length (m)
+        # Starting rooms: big enough to walk in (a pocket of a few cells is not), largest first.
+        order = np.argsort(-area, kind="stable")
+        self.rooms = [int(i) + 1 for i in order if area[i] >= max(0.25, 0.3 * self.length)]
+        self.rooms = self.rooms or [int(order[0]) + 1]
         self.taken = np.zeros(self.fs.shape, dtype=bool)  # cells of trajectories planned so far
 
     # -- public -------------------------------------------------------------------
@@ -330,8 +333,11 @@ class Planner:
     def _room_start(self, room: int | None, starts: list[np.ndarray], rng: np.random.Generator) -> tuple:
         cells = np.argwhere(self.regions == room) if room is not None else np.argwhere(self.safe)
         cand = cells[rng.choice(len(cells), size=min(len(cells), 256), replace=False)]
-        # Away from earlier starts, and not hugging a wall.
+        # Away from earlier starts and paths, and not hugging a wall.
         score = 2.0 * np.minimum(self.fs.dist[tuple(cand.T)], 1.0)
+        if self.taken.any():
+            d_taken = ndimage.distance_transform_edt(~self.taken) * self.fs.cell
+            score += np.minimum(d_taken[tuple(cand.T)], 1.5)
         if starts:
             xy = self.fs.to_world(cand)
             score += np.min(np.linalg.norm(xy[:, None] - np.asarray(starts)[None], axis=2), axis=1)
@@ -398,7 +404,7 @@ class Planner:
                                               remaining, np.asarray(here), heading, rng)
                 if cands is None:
                     break
-                path = self._least_retracing(mcp, cands, visited[win], here) + off
+                path = self._least_retracing(mcp, cands, visited[win], self.taken[win], here) + off
             elif np.isfinite(costs[tuple(np.asarray(goal) - off)]):
                 path = np.asarray(mcp.traceback(tuple(np.asarray(goal) - off))) + off
             else:
@@ -471,19 +477,21 @@ class Planner:
         return np.concatenate(groups)
 
     @staticmethod
-    def _least_retracing(mcp, cands: np.ndarray, visited: np.ndarray, here: tuple) -> np.ndarray:
-        """The first candidate's path that stays off the route so far (else the one that overlaps least)."""
-        near = ndimage.binary_dilation(visited, iterations=6)
+    def _least_retracing(mcp, cands: np.ndarray, visited: np.ndarray, taken: np.ndarray, here: tuple) -> np.ndarray:
+        """The first candidate's path that stays off the route so far and mostly off earlier
+        trajectories (else the one that overlaps least)."""
         rows, cols = np.indices(visited.shape)
-        near &= (rows - here[0]) ** 2 + (cols - here[1]) ** 2 > 64
-        best, best_overlap = None, np.inf
+        away = (rows - here[0]) ** 2 + (cols - here[1]) ** 2 > 64
+        near_self = ndimage.binary_dilation(visited, iterations=6) & away
+        near_other = ndimage.binary_dilation(taken, iterations=6) if taken.any() else taken
+        best, best_cost = None, np.inf
         for c in cands:
-            path = np.asarray(mcp.traceback(tuple(c)))
-            overlap = near[tuple(path.T)].mean()
-            if overlap < 0.2:
-                return path
-            if overlap < best_overlap:
-                best, best_overlap = path, overlap
+            path = tuple(np.asarray(mcp.traceback(tuple(c))).T)
+            own, other = near_self[path].mean(), near_other[path].mean()
+            if own < 0.2 and other < 0.5:
+                return np.stack(path, axis=1)
+            if own + 0.5 * other < best_cost:
+                best, best_cost = np.stack(path, axis=1), own + 0.5 * other
         return best
 
     # -- one trajectory ------------------------------------------------------------------
