@@ -62,9 +62,8 @@ def command() -> None:
 def plan(scene_dir, count, seed, out, waypoints, config_path, frames, fps, speed, clearance,
          orientation, noise_scale, imu, plot) -> None:
     """Plan trajectories in SCENE_DIR (a scene directory or a mesh file) into OUT/traj_NN/."""
-    from panosuncg.trajectories import Planner, plot_trajectories, save_trajectory
+    from panosuncg.trajectories import Planner, from_waypoints, plot_trajectories, save_trajectory
     from panosuncg.trajectories._mesh import as_mesh
-    from panosuncg.trajectories.waypoints import from_waypoints
 
     cfg = _load_config(config_path, {"frames": frames, "fps": fps, "speed": speed, "clearance": clearance,
                                      "orientation": orientation, "noise_scale": noise_scale, "imu": imu})

@@ -15,6 +15,7 @@ from panosuncg.trajectories.planner import Planner, plan_trajectories
 from panosuncg.trajectories.plot import plot_trajectories
 from panosuncg.trajectories.trajectory import Trajectory, load_trajectory, save_trajectory
 from panosuncg.trajectories.validate import Violation, validate_trajectory
+from panosuncg.trajectories.waypoints import from_waypoints, read_waypoints
 
 __all__ = [
     "FreeSpace",
@@ -23,10 +24,12 @@ __all__ = [
     "TrajectoryConfig",
     "Violation",
     "compute_free_space",
+    "from_waypoints",
     "load_trajectory",
     "noisy_poses",
     "plan_trajectories",
     "plot_trajectories",
+    "read_waypoints",
     "save_trajectory",
     "simulate_imu",
     "validate_trajectory",
