@@ -50,8 +50,8 @@ class Room:
         self.tint = rng.uniform(0.3, 0.7, size=(3, 3))  # [wall axis, channel]
         start = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(1.2, 1.6)])
         heading = rng.uniform(0, 2 * np.pi)
-        step = rng.uniform(0.04, 0.08)  # metres per frame
-        yaw0, yaw_rate = rng.uniform(0, 2 * np.pi), rng.uniform(-0.05, 0.05)  # rad per frame
+        step = rng.uniform(0.08, 0.15)  # metres per frame (PanoSUNCG: ~0.1)
+        yaw0, yaw_rate = rng.uniform(0, 2 * np.pi), rng.uniform(-0.1, 0.1)  # rad per frame
         k = np.arange(frames)
         pos = start + step * k[:, None] * np.array([np.cos(heading), np.sin(heading), 0.0])
         self.T_wc = make_pose(level_camera_rotation(yaw0 + yaw_rate * k), pos)

@@ -1,0 +1,173 @@
+"""Training configuration: one validated pydantic object, loaded from TOML.
+
+Example (``panosuncg/configs/full.toml``)::
+
+    variant = "full"
+    dataset = "data/small"
+    height = 128
+    [lambdas]
+    pose = 0.1
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from panosuncg.errors import PanosuncgError
+
+Variant = Literal["full", "no_pose_consistency", "single_pose", "equi", "pose_gt", "noisy_pose_gt"]
+VARIANTS: tuple[str, ...] = Variant.__args__
+
+
+class Lambdas(BaseModel):
+    """Loss weights (the paper's section 5.1 defaults)."""
+
+    model_config = ConfigDict(extra="forbid")
+    pose: float = Field(0.1, ge=0, description="pose-consistency weight lambda_pose")
+    sm: float = Field(0.04, ge=0, description="second-order smoothness weight lambda_sm")
+    exp: float = Field(0.3, ge=0, description="explainability weight lambda_exp (0 disables the masks)")
+
+
+class Incremental(BaseModel):
+    """The paper's incremental training: start small, double the data when the loss is low."""
+
+    model_config = ConfigDict(extra="forbid")
+    enabled: bool = True
+    start_batches: int = Field(4, ge=1, description="initial training subset, in batches")
+    gamma: float = Field(0.16, gt=0, description="initial threshold on an epoch's mean loss")
+    gamma_factor: float = Field(1.2, gt=0, description="threshold multiplier at each doubling")
+    stall_steps: int = Field(
+        2000, ge=0, description="also double after this many steps without doubling (0: never); not in the paper"
+    )
+
+
+class TrainConfig(BaseModel):
+    """Everything that determines a training run (units: metres, pixels, seconds)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    variant: Variant = "full"
+    dataset: str = Field(description='dataset root (a built dataset), or "synthetic" for the analytic box rooms')
+    height: int = Field(128, ge=16, description="network input equirect height H; cube faces are H/2")
+    snippet: int = Field(3, ge=2, description="frames per training snippet (odd); target in the middle")
+    width_mult: float = Field(0.5, gt=0, le=2, description="channel multiplier (1 = SfMLearner's widths)")
+    levels: int = Field(5, ge=4, le=7, description="stride-2 stages; faces must be divisible by 2**levels")
+    batch_size: int = Field(4, ge=1)
+    lr: float = Field(6e-4, gt=0)
+    betas: tuple[float, float] = (0.9, 0.999)
+    lambdas: Lambdas = Lambdas()
+    min_depth: float = Field(0.1, gt=0, description="metres")
+    max_depth: float = Field(20.0, gt=0, description="metres")
+    max_steps: int = Field(20000, ge=1)
+    max_minutes: float | None = Field(None, gt=0, description="wall-clock budget for this invocation")
+    incremental: Incremental = Incremental()
+    ssim: bool = Field(False, description="extra: 0.85 SSIM + 0.15 L1 photometric error")
+    min_reproj: bool = Field(False, description="extra: per-pixel minimum over sources")
+    automask: bool = Field(False, description="extra: ignore pixels that the un-warped source explains")
+    seed: int = 0
+    num_workers: int = Field(0, ge=0)
+    cache: bool = Field(True, description="keep decoded training items in memory")
+    synthetic_scenes: int = Field(8, ge=1, description='rooms when dataset = "synthetic"')
+    log_every: int = Field(10, ge=1, description="steps between CSV/TensorBoard rows")
+    ckpt_every: int = Field(500, ge=1, description="steps between checkpoints")
+    device: str = Field("auto", description='"auto" (CUDA when present), "cpu" or "cuda"')
+    out_dir: str = "runs/full"
+
+    @model_validator(mode="after")
+    def _check(self) -> TrainConfig:
+        if self.snippet % 2 == 0:
+            raise ValueError(f"snippet must be odd, got {self.snippet}")
+        if self.height % 2 or (self.height // 2) % 2**self.levels:
+            raise ValueError(f"height/2 = {self.height / 2} must be divisible by 2**levels = {2**self.levels}")
+        if self.min_depth >= self.max_depth:
+            raise ValueError("min_depth must be below max_depth")
+        return self
+
+    @property
+    def mode(self) -> str:
+        """Network layout: ``"equi"`` for the EQUI baseline, else ``"cube"``."""
+        return "equi" if self.variant == "equi" else "cube"
+
+    @property
+    def lambda_pose(self) -> float:
+        return 0.0 if self.variant == "no_pose_consistency" else self.lambdas.pose
+
+
+def _resolve(path: str | os.PathLike, relative_to: Path | None = None) -> Path:
+    """A config path as given, relative to the including file, or a packaged config name."""
+    p = Path(path)
+    if relative_to is not None and not p.is_absolute() and (relative_to / p).is_file():
+        return relative_to / p
+    if not p.is_file() and not p.suffix:
+        packaged = resources.files("panosuncg") / "configs" / f"{p.name}.toml"
+        if packaged.is_file():
+            return Path(str(packaged))
+    return p
+
+
+def _read_toml(p: Path, seen: tuple[Path, ...] = ()) -> dict:
+    """TOML table of ``p`` with ``extends = "other"`` merged underneath (tables merged per key)."""
+    if p in seen:
+        raise PanosuncgError("config 'extends' forms a cycle", p)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PanosuncgError("training config not found", p) from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise PanosuncgError(f"unreadable training config ({exc})", p) from None
+    base_name = data.pop("extends", None)
+    if base_name is None:
+        return data
+    base = _read_toml(_resolve(base_name, p.parent), (*seen, p))
+    for k, v in data.items():
+        base[k] = {**base[k], **v} if isinstance(v, dict) and isinstance(base.get(k), dict) else v
+    return base
+
+
+def load_config(path: str | os.PathLike, **overrides) -> TrainConfig:
+    """Read a TOML training config (a path, or the name of a packaged config such as ``"full"``).
+
+    A config may start from another with ``extends = "full"`` (a packaged name or a
+    path relative to it). ``overrides`` (None values ignored) replace top-level keys.
+    Raises PanosuncgError naming the file and the offending key.
+    """
+    p = _resolve(path)
+    data = _read_toml(p)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        return TrainConfig(**data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        key = ".".join(str(x) for x in err["loc"]) or "config"
+        raise PanosuncgError(f"{key}: {err['msg']}", p) from None
+
+
+def dump_config(cfg: TrainConfig) -> str:
+    """TOML text of ``cfg`` that :func:`load_config` reads back to an equal config."""
+    data = cfg.model_dump(mode="json")
+    lines, tables = [], []
+    for k, v in data.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        elif v is not None:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for name, table in tables:
+        lines.append(f"\n[{name}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in table.items() if v is not None]
+    return "\n".join(lines) + "\n"
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)

@@ -1,0 +1,256 @@
+"""Training loop: seeded, resumable, step or wall-clock budget, CSV + TensorBoard logs.
+
+A run directory holds ``checkpoint.pt`` (networks, Adam state, step, data order and the
+incremental-training state; written atomically every ``ckpt_every`` steps and at the
+end), ``train_log.csv``, ``tb/`` (TensorBoard) and, at the end of every invocation, the
+exported weights ``model.safetensors`` with their config ``model.toml``. The data order
+is a function of (seed, epoch) only, so a resumed run continues exactly where it stopped.
+
+Incremental training (the paper's section 5.1): training starts on the first
+``start_batches * batch_size`` items of a seeded permutation; after each pass over the
+current subset, if the pass's mean loss is below gamma (or the stage has lasted
+``stall_steps``), the subset doubles and gamma is multiplied by ``gamma_factor``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.data import DataLoader, Dataset, Subset
+
+from panosuncg.errors import PanosuncgError
+from panosuncg.fileio import atomic_path, write_text
+from panosuncg.models.losses import LossWeights, compute_losses
+from panosuncg.models.networks import DepthPoseModel
+from panosuncg.models.options import TrainConfig, dump_config
+
+CHECKPOINT = "checkpoint.pt"
+LOG_FIELDS = ("step", "epoch", "subset", "gamma", "loss", "rec", "pose", "sm", "exp", "lr", "samples_per_s", "elapsed_s")
+# settings that may change between a run and its resumption
+RESUMABLE = {"max_steps", "max_minutes", "num_workers", "out_dir", "log_every", "ckpt_every", "device", "cache", "dataset"}
+
+
+def resolve_device(name: str) -> torch.device:
+    """``"auto"`` -> CUDA when available, else CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise PanosuncgError(f"device {name!r} requested but CUDA is not available")
+    return torch.device(name)
+
+
+def build_model(cfg: TrainConfig) -> DepthPoseModel:
+    """The networks of ``cfg.variant`` (weights drawn from the current torch RNG)."""
+    return DepthPoseModel(
+        cfg.mode,
+        n_src=cfg.snippet - 1,
+        width_mult=cfg.width_mult,
+        levels=cfg.levels,
+        single_pose=cfg.variant == "single_pose",
+        min_depth=cfg.min_depth,
+        max_depth=cfg.max_depth,
+    )
+
+
+def loss_weights(cfg: TrainConfig) -> LossWeights:
+    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask)
+
+
+def make_dataset(cfg: TrainConfig, split: str = "train") -> Dataset:
+    """Training items for ``cfg`` (PanoSequenceDataset, or the analytic rooms for ``"synthetic"``)."""
+    mode = "cube" if cfg.mode == "cube" else "equirect"
+    if cfg.dataset == "synthetic":
+        from panosuncg.models.synthetic import SyntheticRoomDataset
+
+        return SyntheticRoomDataset(cfg.synthetic_scenes, 12, cfg.snippet, cfg.height, mode, cfg.seed, split)
+    from panosuncg.data import PanoSequenceDataset
+
+    ds = PanoSequenceDataset(cfg.dataset, split=split, snippet=cfg.snippet, stride=1, height=cfg.height, mode=mode, cache=cfg.cache)
+    if len(ds) == 0:
+        raise PanosuncgError(f"no {split} snippets of length {cfg.snippet}", cfg.dataset)
+    return ds
+
+
+def _collate(items: list[dict]) -> dict:
+    out = {}
+    for k, v in items[0].items():
+        out[k] = torch.stack([it[k] for it in items]) if isinstance(v, torch.Tensor) else [it[k] for it in items]
+    return out
+
+
+class Trainer:
+    """One training run of ``cfg`` in ``out_dir`` (default ``cfg.out_dir``).
+
+    Args:
+        resume: continue from ``out_dir/checkpoint.pt`` if it exists. Without it an
+            existing checkpoint is an error (never silently overwritten).
+    """
+
+    def __init__(self, cfg: TrainConfig, out_dir: str | os.PathLike | None = None, resume: bool = False):
+        self.cfg = cfg
+        self.out = Path(out_dir or cfg.out_dir)
+        ckpt = self.out / CHECKPOINT
+        if ckpt.exists() and not resume:
+            raise PanosuncgError("run directory already has a checkpoint; pass --resume or choose another --out", self.out)
+        self.device = resolve_device(cfg.device)
+        torch.manual_seed(cfg.seed)
+        self.model = build_model(cfg).to(self.device)
+        self.optim = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, betas=cfg.betas)
+        self.weights = loss_weights(cfg)
+        self.data = make_dataset(cfg)
+        n = len(self.data)
+        self.order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed)).tolist()
+        inc = cfg.incremental
+        self.state = {
+            "step": 0,
+            "epoch": 0,
+            "batch_in_epoch": 0,
+            "subset": min(n, inc.start_batches * cfg.batch_size) if inc.enabled else n,
+            "gamma": inc.gamma,
+            "stage_start": 0,
+            "epoch_loss_sum": 0.0,
+            "epoch_batches": 0,
+            "doublings": [],
+        }
+        self.elapsed = 0.0
+        if resume and ckpt.exists():
+            self._load(ckpt)
+
+    # ------------------------------------------------------------ checkpoints
+
+    def _save(self, elapsed: float) -> None:
+        blob = {
+            "config": self.cfg.model_dump(mode="json"),
+            "model": self.model.state_dict(),
+            "optim": self.optim.state_dict(),
+            "state": {**self.state, "doublings": list(self.state["doublings"])},
+            "order": torch.tensor(self.order),
+            "elapsed": elapsed,
+        }
+        with atomic_path(self.out / CHECKPOINT) as tmp:
+            torch.save(blob, tmp)
+
+    def _load(self, path: Path) -> None:
+        blob = torch.load(path, map_location=self.device, weights_only=True)
+        old = {k: v for k, v in blob["config"].items() if k not in RESUMABLE}
+        new = {k: v for k, v in self.cfg.model_dump(mode="json").items() if k not in RESUMABLE}
+        changed = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+        if changed:
+            raise PanosuncgError(f"config differs from the checkpoint's in {changed}; use a new --out", path)
+        self.model.load_state_dict(blob["model"])
+        self.optim.load_state_dict(blob["optim"])
+        self.state = dict(blob["state"])
+        self.order = blob["order"].tolist()
+        if len(self.order) != len(self.data):
+            raise PanosuncgError(f"dataset has {len(self.data)} items but the checkpoint was trained on {len(self.order)}", path)
+        self.elapsed = float(blob["elapsed"])
+
+    def export(self) -> Path:
+        """Write ``model.safetensors`` and ``model.toml`` (the config) into the run directory."""
+        from safetensors.torch import save_file
+
+        path = self.out / "model.safetensors"
+        tensors = {k: v.detach().cpu().contiguous() for k, v in self.model.state_dict().items()}
+        meta = {"variant": self.cfg.variant, "step": str(self.state["step"]), "format": "panosuncg.models/1"}
+        with atomic_path(path) as tmp:
+            save_file(tensors, str(tmp), metadata=meta)
+        write_text(self.out / "model.toml", dump_config(self.cfg))
+        return path
+
+    # ------------------------------------------------------------ loop
+
+    def _epoch_loader(self) -> DataLoader:
+        sub = self.order[: self.state["subset"]]
+        g = torch.Generator().manual_seed(self.cfg.seed * 100003 + self.state["epoch"])
+        perm = [sub[i] for i in torch.randperm(len(sub), generator=g).tolist()]
+        rest = perm[self.state["batch_in_epoch"] * self.cfg.batch_size :]
+        return DataLoader(Subset(self.data, rest), batch_size=self.cfg.batch_size, shuffle=False, num_workers=self.cfg.num_workers, collate_fn=_collate)
+
+    def _end_epoch(self) -> None:
+        st, inc = self.state, self.cfg.incremental
+        mean = st["epoch_loss_sum"] / max(st["epoch_batches"], 1)
+        st.update(epoch=st["epoch"] + 1, batch_in_epoch=0, epoch_loss_sum=0.0, epoch_batches=0)
+        if not inc.enabled or st["subset"] >= len(self.order):
+            return
+        stalled = inc.stall_steps > 0 and st["step"] - st["stage_start"] >= inc.stall_steps
+        if mean < st["gamma"] or stalled:
+            st["doublings"].append([st["step"], "stall" if mean >= st["gamma"] else "gamma"])
+            st["subset"] = min(2 * st["subset"], len(self.order))
+            st["gamma"] *= inc.gamma_factor
+            st["stage_start"] = st["step"]
+
+    def _pose_override(self, batch: dict) -> torch.Tensor | None:
+        key = {"pose_gt": "pose_gt", "noisy_pose_gt": "pose_noisy"}.get(self.cfg.variant)
+        return batch[key].to(self.device) if key else None
+
+    def train(self, max_steps: int | None = None, max_minutes: float | None = None, progress: bool = True) -> dict:
+        """Train until ``max_steps`` (total, default cfg.max_steps) or ``max_minutes`` of this call.
+
+        Returns:
+            summary ``{"step", "subset", "gamma", "loss", "elapsed_s", "stopped"}``.
+        """
+        from torch.utils.tensorboard import SummaryWriter
+        from tqdm import tqdm
+
+        cfg, st = self.cfg, self.state
+        max_steps = max_steps or cfg.max_steps
+        max_minutes = max_minutes or cfg.max_minutes
+        self.out.mkdir(parents=True, exist_ok=True)
+        write_text(self.out / "config.toml", dump_config(cfg))
+        log_path = self.out / "train_log.csv"
+        new_log = not log_path.exists()
+        start, rate, last = time.perf_counter(), None, {}
+        stopped = "max_steps"
+        self.model.train()
+        bar = tqdm(total=max_steps, initial=st["step"], disable=not progress, unit="step", dynamic_ncols=True)
+        with open(log_path, "a", newline="") as f, SummaryWriter(str(self.out / "tb"), purge_step=st["step"] + 1) as tb:
+            writer = csv.DictWriter(f, LOG_FIELDS)
+            if new_log:
+                writer.writeheader()
+            while st["step"] < max_steps and stopped == "max_steps":
+                for batch in self._epoch_loader():
+                    t0 = time.perf_counter()
+                    parts = compute_losses(self.model, batch["rgb"].to(self.device), self.weights, self._pose_override(batch))
+                    loss = parts["loss"]
+                    if not torch.isfinite(loss):
+                        raise PanosuncgError(f"loss became {float(loss)} at step {st['step'] + 1}", self.out)
+                    self.optim.zero_grad(set_to_none=True)
+                    loss.backward()
+                    self.optim.step()
+                    st["step"] += 1
+                    st["batch_in_epoch"] += 1
+                    st["epoch_loss_sum"] += float(loss.detach())
+                    st["epoch_batches"] += 1
+                    dt = time.perf_counter() - t0
+                    rate = len(batch["rgb"]) / dt if rate is None else 0.9 * rate + 0.1 * len(batch["rgb"]) / dt
+                    last = {k: float(v.detach()) for k, v in parts.items()}
+                    bar.update(1)
+                    bar.set_postfix(loss=f"{last['loss']:.4f}", rec=f"{last['rec']:.4f}", n=st["subset"], sps=f"{rate:.1f}")
+                    elapsed = self.elapsed + time.perf_counter() - start
+                    if st["step"] % cfg.log_every == 0 or st["step"] == max_steps:
+                        row = {"step": st["step"], "epoch": st["epoch"], "subset": st["subset"], "gamma": st["gamma"], **last, "lr": cfg.lr, "samples_per_s": rate, "elapsed_s": elapsed}
+                        writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+                        f.flush()
+                        for k in ("loss", "rec", "pose", "sm", "exp"):
+                            tb.add_scalar(f"train/{k}", last[k], st["step"])
+                        tb.add_scalar("train/subset", st["subset"], st["step"])
+                        tb.add_scalar("train/samples_per_s", rate, st["step"])
+                    if st["step"] >= max_steps:
+                        break
+                    if max_minutes is not None and time.perf_counter() - start >= 60 * max_minutes:
+                        stopped = "max_minutes"
+                        break
+                    if st["step"] % cfg.ckpt_every == 0:
+                        self._save(elapsed)
+                else:
+                    self._end_epoch()
+        bar.close()
+        self.elapsed += time.perf_counter() - start
+        self._save(self.elapsed)
+        self.export()
+        return {"step": st["step"], "subset": st["subset"], "gamma": st["gamma"], "loss": last.get("loss", math.nan), "elapsed_s": self.elapsed, "stopped": stopped}
