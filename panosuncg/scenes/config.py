@@ -48,7 +48,7 @@ class LayoutConfig(_Strict):
     wall_thickness: tuple[Annotated[float, Field(ge=0.05, le=0.4)], Annotated[float, Field(ge=0.05, le=0.4)]] = (0.1, 0.2)
     door_width: tuple[Annotated[float, Field(ge=0.9, le=1.6)], Annotated[float, Field(ge=0.9, le=1.6)]] = (0.9, 1.05)
     door_height: tuple[Annotated[float, Field(ge=2.0, le=2.3)], Annotated[float, Field(ge=2.0, le=2.3)]] = (2.05, 2.2)
-    l_shape_probability: UnitFloat = 0.35
+    l_shape_probability: UnitFloat = 0.5
     extra_door_probability: UnitFloat = 0.25
     windows_per_room: tuple[Annotated[int, Field(ge=0, le=4)], Annotated[int, Field(ge=0, le=4)]] = (1, 2)
     entrance_door: bool = True

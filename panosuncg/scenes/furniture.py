@@ -249,8 +249,8 @@ def table(rng, kind: str, slot: str) -> Item:
 
 
 def cabinet(rng, kind: str, slot: str) -> Item:
-    dims = {"sideboard": ((1.0, 1.8), (0.4, 0.5), (0.7, 0.9)), "tv": ((1.2, 1.9), (0.38, 0.48), (0.4, 0.55)),
-            "dresser": ((0.8, 1.3), (0.42, 0.52), (0.75, 1.0)), "shoe": ((0.6, 1.1), (0.3, 0.38), (0.8, 1.1)),
+    dims = {"sideboard": ((1.0, 1.8), (0.4, 0.5), (0.7, 0.9)), "tv": ((1.0, 1.7), (0.38, 0.48), (0.4, 0.55)),
+            "dresser": ((0.8, 1.3), (0.42, 0.52), (0.7, 0.9)), "shoe": ((0.6, 1.1), (0.3, 0.38), (0.8, 1.1)),
             "filing": ((0.4, 0.9), (0.45, 0.55), (0.6, 1.2)), "tall": ((0.35, 0.5), (0.3, 0.38), (1.4, 1.8)),
             "vanity": ((0.6, 1.0), (0.44, 0.5), (0.8, 0.86)), "upper": ((0.6, 0.6), (0.33, 0.36), (0.65, 0.75))}[kind]
     w, d, h = (_u(rng, *r) for r in dims)
@@ -344,13 +344,15 @@ def bathtub(rng) -> Item:
     return it
 
 
-def monitor(rng, tv: bool = False) -> Item:
+def monitor(rng, tv: bool = False, stand: bool = True) -> Item:
+    """A computer monitor or a TV on a foot (``stand``) or for the wall."""
     w = _u(rng, 0.9, 1.45) if tv else _u(rng, 0.45, 0.65)
     h, t = w * _u(rng, 0.54, 0.6), 0.05 if tv else 0.025
-    lift = _u(rng, 0.05, 0.08) if tv else _u(rng, 0.1, 0.18)
+    lift = (_u(rng, 0.05, 0.08) if tv else _u(rng, 0.1, 0.18)) if stand else 0.0
     it = Item("tv" if tv else "monitor")
-    it.add("dark_metal", B(-0.12 if not tv else -w * 0.3, -0.08, 0.0, 0.12 if not tv else w * 0.3, 0.08, 0.012))
-    it.add("dark_metal", B(-0.02, 0.0, 0.012, 0.02, 0.03, lift + 0.05))
+    if stand:
+        it.add("dark_metal", B(-0.12 if not tv else -w * 0.3, -0.08, 0.0, 0.12 if not tv else w * 0.3, 0.08, 0.012))
+        it.add("dark_metal", B(-0.02, 0.0, 0.012, 0.02, 0.03, lift + 0.05))
     it.add("dark_metal", B(-w / 2, -t / 2, lift, w / 2, t / 2, lift + h))
     it.add("screen", B(-w / 2 + 0.012, -t / 2 - 0.002, lift + 0.012, w / 2 - 0.012, -t / 2, lift + h - 0.012))
     return it
@@ -755,14 +757,29 @@ def _shelf(f: RoomFurnisher, slot: str) -> None:
     f.on_wall(shelf, then=lambda p: not books.parts or f.try_place(books, p.R, p.origin, on_floor=False, inside=p) is not None)
 
 
+def _turned(item: Item) -> Item:
+    """The item turned a quarter (its long side becomes its back), for beds along a wall."""
+    R = rotz(-np.pi / 2)
+    return Item(item.cls, {k: [transform(m, R, (0.0, 0.0, 0.0)) for m in ms] for k, ms in item.parts.items()})
+
+
 def _bed_group(f: RoomFurnisher, ctx: dict) -> None:
+    """Bed with its head against a wall (else its side), nightstands and lamps beside it."""
     rng = f.rng
-    b = f.on_wall(bed(rng, _wood(rng) if rng.random() < 0.7 else "fabric_b"), tries=40, gap=0.01)
+    slot = _wood(rng) if rng.random() < 0.7 else "fabric_b"
+    b = None
+    for variant in ("head", "head", "side", "side"):
+        it = bed(rng, slot)
+        if variant == "side":
+            it = _turned(it)
+        b = f.on_wall(it, tries=25, gap=0.01)
+        if b is not None:
+            break
     if b is None:
         return
     ctx["bed"] = b
     slot = _wood(rng)
-    for side in (-1, 1):
+    for side in ((-1, 1) if variant == "head" else (int(rng.choice([-1, 1])),)):
         if f.chance(0.9):
             ns = f.beside(nightstand(rng, slot), b, side)
             if ns is not None and f.chance(0.8):
@@ -890,8 +907,11 @@ def _living_rest(f: RoomFurnisher, ctx: dict) -> None:
 
         segs = (_segments_facing(f, s.R[:2, 1]) or None) if s is not None else None
         stand = cabinet(rng, "tv", _wood(rng))
-        if f.on_wall(stand, segs=segs, tries=30, then=put_tv) is None:
-            f.on_wall(stand, then=put_tv)
+        if f.on_wall(stand, segs=segs, tries=30, then=put_tv) is None and f.on_wall(stand, then=put_tv) is None:
+            wall_tv = monitor(rng, tv=True, stand=False)
+            z = float(rng.uniform(0.9, 1.1))
+            if f.on_wall(wall_tv, segs=segs, z=z, gap=0.02, on_floor=False) is None:
+                f.on_wall(wall_tv, z=z, gap=0.02, on_floor=False)
     for _ in range(int(rng.integers(0, 3))):
         if f.chance(0.45):
             f.free(sofa(rng, 1, "fabric_b", cls="chair"))
@@ -910,6 +930,8 @@ def _living_rest(f: RoomFurnisher, ctx: dict) -> None:
             _dining_group(f)
     elif f.chance(0.25):
         _dining_group(f)
+    if f.chance(0.2):
+        _desk_group(f, monitors=1)
     if f.chance(0.15):
         f.on_wall(box_stack(rng), corner=True)
 
@@ -923,7 +945,7 @@ def _bedroom_rest(f: RoomFurnisher, ctx: dict) -> None:
         _pictures(f, 1, prefer=_segments_facing(f, -b.R[:2, 1]))
     if f.chance(0.9):
         f.on_wall(wardrobe(rng, _wood(rng)), corner=True, tries=40)
-    if f.chance(0.35):
+    if f.chance(0.45):
         _desk_group(f, monitors=int(rng.random() < 0.5))
     if f.chance(0.5):
         _clutter_on(f, f.on_wall(cabinet(rng, "dresser", _wood(rng))), int(rng.integers(0, 3) * f.clutter_level))

@@ -33,6 +33,7 @@ MIN_SIDE = {"bathroom": 2.0, "corridor": 1.4}
 MAX_ASPECT = {"corridor": 4.0}
 HUBS = ("living_room", "corridor")
 SNAP = 0.05
+L_ARM = 1.9  # minimum width of each arm of an L-shaped room
 
 
 @dataclass
@@ -58,7 +59,7 @@ def room_types(rng: np.random.Generator, n: int) -> list[str]:
         return ["living_room"]
     types = ["living_room", str(rng.choice(["bedroom", "bedroom", "kitchen"]))]
     rest = ["kitchen" if types[1] == "bedroom" else "bedroom", "bathroom",
-            str(rng.choice(["office", "bedroom"])), str(rng.choice(["corridor", "office", "bedroom"]))]
+            str(rng.choice(["office", "bedroom", "corridor"])), str(rng.choice(["corridor", "office", "bedroom"]))]
     return types + rest[: n - 2]
 
 
@@ -160,16 +161,64 @@ def _notch(rng, cfg, types, rects, W, D) -> list[Polygon]:
         w, h = x1 - x0, y1 - y0
         corners = [(cx, cy) for cx in (x0, x1) for cy in (y0, y1)
                    if cx in (0.0, W) and cy in (0.0, D)]
-        if ty in ("living_room", "bedroom", "kitchen", "office") and corners and w * h >= 11 \
+        if ty in ("living_room", "bedroom", "kitchen", "office") and corners and w * h >= 9 \
                 and rng.random() < cfg.l_shape_probability:
             cx, cy = corners[int(rng.integers(len(corners)))]
             a = _snap(rng.uniform(0.3, 0.5) * w)
             b = _snap(rng.uniform(0.3, 0.5) * h)
-            if w - a >= MIN_SIDE.get(ty, 2.2) and h - b >= MIN_SIDE.get(ty, 2.2) and a >= 1.0 and b >= 1.0:
+            if w - a >= L_ARM and h - b >= L_ARM and a >= 0.9 and b >= 0.9:
                 nx0 = cx - a if cx == x1 else x0
                 ny0 = cy - b if cy == y1 else y0
-                poly = poly.difference(box(nx0, ny0, nx0 + a, ny0 + b))
+                poly = _clean(poly.difference(box(nx0, ny0, nx0 + a, ny0 + b)))
         polys.append(orient(poly, 1.0))
+    return _transfer(rng, cfg, types, polys)
+
+
+def _clean(p):
+    """Snap to a 1e-6 m grid and drop collinear vertices (exact shared edges between rooms)."""
+    return shapely.simplify(shapely.set_precision(p, 1e-6), 0.0)
+
+
+def _arms_ok(p) -> bool:
+    """A single simple polygon of at most 6 corners (rectangle or L) with no part thinner than L_ARM."""
+    if not isinstance(p, Polygon) or p.interiors or len(p.exterior.coords) - 1 > 6:
+        return False
+    core = p.buffer(-L_ARM / 2 + 1e-6, join_style="mitre")
+    return isinstance(core, Polygon) and not core.is_empty and \
+        core.buffer(L_ARM / 2 - 1e-6, join_style="mitre").area >= 0.99 * p.area
+
+
+def _transfer(rng, cfg, types, polys) -> list[Polygon]:
+    """Give a corner block of one room to its neighbour: both become L-shaped (or stay rectangles)."""
+    n = len(polys)
+    pairs = [(i, j) for i in range(n) for j in range(n) if i != j
+             and types[i] not in ("bathroom",) and types[j] not in ("bathroom",)]
+    for k in rng.permutation(len(pairs)):
+        if rng.random() >= cfg.l_shape_probability * 0.5:
+            continue
+        i, j = pairs[k]
+        seg = _shared(polys[i], polys[j])
+        if seg is None:
+            continue
+        p, q = seg
+        axis = 0 if abs(q[0] - p[0]) > abs(q[1] - p[1]) else 1  # direction of the shared wall
+        x0, y0, x1, y1 = polys[i].bounds
+        ext = (x1 - x0, y1 - y0)
+        along = rng.uniform(0.3, 0.6) * ext[axis]
+        depth = _snap(rng.uniform(0.3, 0.45) * ext[1 - axis])
+        lo, hi = min(p[axis], q[axis]), max(p[axis], q[axis])
+        start = lo if rng.random() < 0.5 else hi - along
+        start, end = _snap(max(lo, start)), _snap(min(hi, start + along))
+        if end - start < 0.9 or depth < 0.9:
+            continue
+        c = p[1 - axis]
+        inward = 1.0 if polys[i].centroid.coords[0][1 - axis] > c else -1.0
+        d0, d1 = sorted((c, c + inward * depth))
+        block = box(start, d0, end, d1) if axis == 0 else box(d0, start, d1, end)
+        a = _clean(polys[i].difference(block))
+        b = _clean(polys[j].union(block))
+        if _arms_ok(a) and _arms_ok(b):
+            polys[i], polys[j] = orient(a, 1.0), orient(b, 1.0)
     return polys
 
 
@@ -188,16 +237,16 @@ def _finish(rng, cfg: LayoutConfig, types, polys, rects, t, height, W, D) -> Pla
                 continue
             hub = (types[i] in HUBS) + (types[j] in HUBS)
             w = 1.0 + (2.0 - hub) * 2.0 + rng.uniform(0, 0.5)
-            if {"bathroom", "kitchen"} == {types[i], types[j]} or "bathroom" in (types[i], types[j]) and hub == 0:
-                w += 4.0
+            if hub == 0 and {"bathroom", "bedroom"} & {types[i], types[j]}:
+                w += 4.0  # private rooms open onto the living room or the corridor if they can
             g.add_edge(i, j, weight=w, seg=seg)
     if n > 1 and not nx.is_connected(g):
         return None
     edges = list(nx.minimum_spanning_edges(g, data=True)) if n > 1 else []
     tree = {(a, b) for a, b, _ in edges}
     for a, b, d in g.edges(data=True):
-        if (a, b) not in tree and (b, a) not in tree and "bathroom" not in (types[a], types[b]) \
-                and rng.random() < cfg.extra_door_probability:
+        private = {"bathroom", "bedroom"} & {types[a], types[b]}
+        if (a, b) not in tree and (b, a) not in tree and not private and rng.random() < cfg.extra_door_probability:
             edges.append((a, b, d))
     doors = []
     for k, (a, b, d) in enumerate(edges):
