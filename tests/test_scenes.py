@@ -9,7 +9,8 @@ import re
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from shapely.geometry import Point, Polygon
+from shapely.geometry import LineString, Point, Polygon
+from shapely.ops import unary_union
 
 from panosuncg.errors import PanosuncgError
 from panosuncg.scenes import (
@@ -217,7 +218,11 @@ def test_every_room_lit_by_ceiling_emitters(apartments):
                 n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
                 assert np.all(n[:, 2] < 0) and max(o.emission) > 0  # emitting downwards
                 assert np.all(o.vertices[:, 2] < room.ceiling_height)
-        assert any(o.semantic == CLASS_ID["outside"] and o.emission for o in scene.objects)  # window views
+        views = [o for o in scene.objects if o.semantic == CLASS_ID["outside"]]
+        assert views and all(o.emission for o in views)
+        inside = unary_union(scene.floor_polygons())
+        for o in views:  # window views stay outside the building, L-shaped outlines included
+            assert not any(inside.intersects(LineString(t[:, :2])) for t in o.vertices[o.faces])
 
 
 def test_uvs_labels_and_class_table(apartments):

@@ -79,8 +79,8 @@ class MaterialsConfig(_Strict):
 class LightingConfig(_Strict):
     """Emitters. Radiance is linear RGB (W/(m^2 sr)-like units of Mitsuba's `area` emitter)."""
 
-    ceiling_radiance: PosFloat = 30.0
-    light_area_fraction: Annotated[float, Field(gt=0, le=0.2)] = 0.03
+    ceiling_radiance: PosFloat = 24.0
+    light_area_fraction: Annotated[float, Field(gt=0, le=0.2)] = 0.05
     window_radiance: PosFloat = 0.9
 
 

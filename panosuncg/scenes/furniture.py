@@ -841,9 +841,11 @@ def _kitchen_run(f: RoomFurnisher, segs=None) -> Placed | None:
             _, hi = it.bounds()
             sk = sink(rng, 0.5)
             slo, shi = sk.bounds()
-            xc = -modules * 0.3 + (0.3 if modules == 2 else 0.9)
-            local = np.array([xc - (slo[0] + shi[0]) / 2, 0.28 - shi[1], hi[2] + 0.001 - slo[2]])
-            f.try_place(sk, c.R, c.R @ local + c.origin, on_floor=False)
+            for k in rng.permutation(modules - 1):  # any module but the cooktop's (the last)
+                xc = -modules * 0.3 + 0.3 + 0.6 * k
+                local = np.array([xc - (slo[0] + shi[0]) / 2, 0.28 - shi[1], hi[2] + 0.001 - slo[2]])
+                if f.try_place(sk, c.R, c.R @ local + c.origin, on_floor=False) is not None:
+                    break
             if f.chance(0.8) and f.room.ceiling_height > 2.3:
                 base = 1.45
                 ub = cabinet_box(rng, modules * 0.6, 0.34, min(0.75, f.room.ceiling_height - base - 0.1),

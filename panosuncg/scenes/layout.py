@@ -302,8 +302,11 @@ def _windows(rng, cfg, types, polys, exterior, footprint, doors, t, height) -> l
             nrm = np.array([0.0, 1.0]) if axis == 0 else np.array([1.0, 0.0])
             if footprint.contains(Point(np.array([cx, cy]) + 0.2 * nrm)):
                 nrm = -nrm
-            sill = round(float(rng.uniform(0.5, 0.7) if types[i] == "living_room" and rng.random() < 0.3
-                               else rng.uniform(0.8, 1.0)), 3)
+            if types[i] == "kitchen":  # above the worktops
+                sill = round(float(rng.uniform(1.0, 1.15)), 3)
+            else:
+                sill = round(float(rng.uniform(0.5, 0.7) if types[i] == "living_room" and rng.random() < 0.3
+                                   else rng.uniform(0.8, 1.0)), 3)
             top = round(float(min(height - 0.25, rng.uniform(2.0, 2.3))), 3)
             windows.append(Window(i, (cx, cy), axis, width, sill, top, (float(nrm[0]), float(nrm[1]))))
     return windows
@@ -400,15 +403,23 @@ def window_frame(plan: Plan, w: Window) -> tuple[Mesh, Mesh]:
 
 
 def window_view(plan: Plan, w: Window) -> Mesh:
-    """The emissive 'outside' panel behind a window, facing into the room."""
-    t, m, dist = plan.wall_thickness, 0.9, 0.7
-    c = np.array([w.center[0], w.center[1], 0.0])
-    nrm = np.array([w.normal[0], w.normal[1], 0.0])
-    along = np.array([1.0, 0.0, 0.0]) if w.axis == 0 else np.array([0.0, 1.0, 0.0])
+    """The emissive 'outside' panel behind a window, facing into the room.
+
+    It extends well beyond the opening so that views from inside rarely slip past it,
+    but stops short of the building where the footprint turns (L-shaped outlines).
+    """
+    t, m, dist = plan.wall_thickness, 1.6, 0.5
+    c2, n2 = np.asarray(w.center), np.asarray(w.normal)
+    along2 = np.array([1.0, 0.0]) if w.axis == 0 else np.array([0.0, 1.0])
+    base = c2 + n2 * (t / 2 + dist)
+    line = LineString([base - along2 * (w.width / 2 + m), base + along2 * (w.width / 2 + m)])
+    keep = line.difference(unary_union(plan.polygons()).buffer(t / 2 + 0.05, join_style="mitre"))
+    piece = min(getattr(keep, "geoms", [keep]), key=lambda g: g.distance(Point(base)))
+    (ax, ay), (bx, by) = piece.coords[0], piece.coords[-1]
     z0, z1 = max(0.0, w.sill - m), w.top + m
-    p0 = c + nrm * (t / 2 + dist) - along * (w.width / 2 + m) + np.array([0, 0, z0])
-    du, dv = along * (w.width + 2 * m), np.array([0.0, 0.0, z1 - z0])
-    if np.dot(np.cross(du, dv), nrm) > 0:  # face the room
+    p0, du = np.array([ax, ay, z0]), np.array([bx - ax, by - ay, 0.0])
+    dv = np.array([0.0, 0.0, z1 - z0])
+    if np.dot(np.cross(du, dv), [*n2, 0.0]) > 0:  # face the room
         p0, du = p0 + du, -du
     return quad(p0, du, dv)
 
@@ -425,7 +436,7 @@ def ceiling_lights(plan: Plan, room: Room, fraction: float) -> list[tuple[Mesh, 
     """Recessed square light panels spread over a room's ceiling: (fixture box, emitting quad facing down)."""
     inner = Polygon(room.interior)
     k = max(1, int(np.ceil(room.area / 10.0)))
-    s = float(np.clip(np.sqrt(fraction * room.area / k), 0.3, 1.2))
+    s = float(np.clip(np.sqrt(fraction * room.area / k), 0.3, 1.0))
     safe = inner.buffer(-(s / 2 + 0.35))
     if safe.is_empty:
         safe = inner.buffer(-(s / 2 + 0.05))

@@ -5,7 +5,8 @@ integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
 ``obj{instance:05d}_{semantic:03d}_{k}`` so :func:`shape_labels` can map a hit
 shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
 float32, converted from the sRGB albedo); area emitters for ceiling panels and
-window views; a dim constant environment for rays that slip past a window view.
+window views; optionally a dim constant environment for rays that slip past a window
+view (off by default: every NEE sample spent on it inside a closed room is wasted).
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def _mesh(mi, name: str, obj, bsdf, emitter=None):
     return mesh
 
 
-def to_mitsuba(scene, environment: bool = True) -> dict:
+def to_mitsuba(scene, environment: bool = False) -> dict:
     """Mitsuba scene dict (``{"type": "scene", key: shape, ...}``) for ``mi.load_dict``.
 
     Args:

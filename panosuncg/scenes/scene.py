@@ -14,6 +14,7 @@ from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import atomic_path, read_json, write_json
 from panosuncg.scenes.classes import CLASS_ID, CLASS_NAME
 from panosuncg.scenes.config import SceneConfig, config_from_dict, load_preset
+from panosuncg.scenes.geom import concat
 from panosuncg.scenes.materials import Material, MaterialLibrary
 from panosuncg.scenes.model import Door, Room, SceneObject, Window, make_object
 
@@ -157,20 +158,25 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
             add("door", "leaf", leaf, "door_wood")
             add("door", "handle", handles, "metal")
         instance += 1
+    # One emitter shape per room for its ceiling panels and one for its window views: few
+    # emitters keep Mitsuba's next-event estimation (uniform over emitters) efficient.
     window_rad = config.lighting.window_radiance
     for w in plan.windows:
         frame, sill = layout.window_frame(plan, w)
         add("window", "frame", frame, "white_paint")
         add("window", "sill", sill, "white_paint")
         instance += 1
-        add("outside", "view", layout.window_view(plan, w), "outside", emission=(window_rad,) * 3)
-        instance += 1
+    for room in plan.rooms:
+        views = [layout.window_view(plan, w) for w in plan.windows if w.room == room.index]
+        if views:
+            add("outside", "view", concat(views), "outside", emission=(window_rad,) * 3)
+            instance += 1
     rad = config.lighting.ceiling_radiance
     for room in plan.rooms:
-        for fixture, emitter in layout.ceiling_lights(plan, room, config.lighting.light_area_fraction):
-            add("light", "fixture", fixture, "white_paint")
-            add("light", "panel", emitter, "light", emission=(rad, rad * 0.97, rad * 0.9))
-            instance += 1
+        lights = layout.ceiling_lights(plan, room, config.lighting.light_area_fraction)
+        add("light", "fixture", concat([fx for fx, _ in lights]), "white_paint")
+        add("light", "panel", concat([em for _, em in lights]), "light", emission=(rad, rad * 0.97, rad * 0.9))
+        instance += 1
     fc = config.furniture
     for room in plan.rooms:
         f = RoomFurnisher(plan, room, lib, np.random.Generator(np.random.PCG64([seed, 3, room.index])),
