@@ -119,8 +119,11 @@ def _noisy(T_wc: np.ndarray, seed: int) -> np.ndarray:
     return out
 
 
-def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 6, spp: int = 8) -> Path:
+def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 6, spp: int = 8,
+                       camera: str = "equirect") -> Path:
     """Render a complete tiny dataset (3 scenes, 4 trajectories) into ``root``.
+
+    ``camera="cubemap"`` writes the renderer's 6-face strips (``height/2 x 3*height``).
 
     Returns:
         ``root`` as a Path, holding dataset.json, splits/, scenes/ and the frames.
@@ -130,7 +133,8 @@ def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 
 
     mi = mitsuba()
     root = Path(root)
-    settings = RenderSettings(height=height, spp=spp, max_depth=3, denoise=True)
+    settings = RenderSettings(height=height, camera=camera, spp=spp, max_depth=3, denoise=True)
+    fh, fw = settings.film_size
     splits: dict[str, list[str]] = {"train": [], "val": [], "test": []}
     scenes, trajectories = {}, {}
     for s, (scene, split, ntraj) in enumerate(SCENES):
@@ -150,8 +154,8 @@ def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 
             write_tum(tdir / "poses_noisy.txt", stamps, _noisy(T_wc, tseed))
             write_json(tdir / "trajectory.json", {"fps": FPS, "speed": 1.0, "seed": tseed, "frames": frames, "noise_model": {"type": "fixture_drift"}})
             for i, T in enumerate(T_wc):
-                write_frame(tdir, i, renderer.render(T, frame_seed(tseed, i)))
-            trajectories[f"{scene}/{traj}"] = {"frames": frames, "height": height, "width": 2 * height, "camera": "equirect"}
+                write_frame(tdir, i, renderer.render(T, frame_seed(tseed, i)), cubemap=camera == "cubemap")
+            trajectories[f"{scene}/{traj}"] = {"frames": frames, "height": fh, "width": fw, "camera": camera}
     for split, ids in splits.items():
         write_text(root / "splits" / f"{split}.txt", "".join(f"{i}\n" for i in ids))
     write_manifest(root, {

@@ -146,3 +146,29 @@ def test_broken_manifest_and_missing_directory(copy, tmp_path):
     assert "invalid JSON" in report.problems[0].what
     result = CliRunner().invoke(cli, ["check", str(tmp_path / "nowhere")])
     assert result.exit_code != 0
+
+
+def test_cubemap_dataset(tmp_path):
+    """Cubemap strips (the renderer's w x 6w layout) pass; a flipped pose still fails."""
+    from data_fixtures import write_tiny_dataset
+
+    from panosuncg.data import PanoSequenceDataset
+    from panosuncg.errors import PanosuncgError
+
+    root = write_tiny_dataset(tmp_path / "cube", height=64, frames=3, camera="cubemap")
+    report = check_dataset(root)
+    assert report.ok, _problems(report)
+    assert report.summary["resolutions"] == ["cubemap 32x192"] and report.summary["geometry"]["pairs"] == 8
+    ts, T = read_tum(root / TRAJ / "poses.txt")
+    T[1, :3, :3] = T[1, :3, :3] @ np.diag([-1.0, 1.0, -1.0])
+    write_tum(root / TRAJ / "poses.txt", ts, T)
+    rehash(root)
+    assert [p.where for p in check_dataset(root).problems] == [TRAJ]
+    with pytest.raises(PanosuncgError, match="reads equirect datasets"):
+        PanoSequenceDataset(root, "train")
+
+
+def test_geometric_check_skips_coarse_frames(tiny_dataset):
+    report = check_dataset(tiny_dataset, min_height=128)
+    assert report.ok and report.summary["geometry"]["pairs"] == 0
+    assert all(t.skipped and "64 < 128" in t.skipped for t in report.trajectories)

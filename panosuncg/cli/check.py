@@ -24,10 +24,11 @@ def _fmt(x) -> str:
 @click.option("--samples", default=8, show_default=True, help="Frame pairs per trajectory in the geometric check (0: skip it).")
 @click.option("--max-ratio", default=0.7, show_default=True, help="Fail a pair whose error ratio (ground truth / perturbed pose) exceeds this.")
 @click.option("--min-consistent", default=0.5, show_default=True, help="Fail a pair with fewer depth-consistent pixels than this fraction.")
+@click.option("--min-height", default=64, show_default=True, help="Skip the geometric check of trajectories with a lower equirect height.")
 @click.option("--preview", type=click.Path(dir_okay=False), default=None, help="Write a PNG of the checked pairs here (keep it outside DATASET).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), default=None, help="Write the full report as JSON here.")
 @click.option("--workers", type=int, default=None, help="Threads for hashing and decoding (default: CPU count, at most 8).")
-def command(dataset: str, samples: int, max_ratio: float, min_consistent: float, preview: str | None,
+def command(dataset: str, samples: int, max_ratio: float, min_consistent: float, min_height: int, preview: str | None,
             json_path: str | None, workers: int | None) -> None:
     """Validate a built dataset: files and sha256 against dataset.json, splits, poses,
     frame shapes and dtypes, and the geometric consistency of depth, poses and images.
@@ -41,7 +42,7 @@ def command(dataset: str, samples: int, max_ratio: float, min_consistent: float,
     from panosuncg.fileio import write_json
 
     report = check_dataset(dataset, samples=samples, max_ratio=max_ratio, min_consistent=min_consistent,
-                           preview=preview, workers=workers, progress=True)
+                           min_height=min_height, preview=preview, workers=workers, progress=True)
     console = Console(highlight=False)
     summary = Table(title=f"dataset {dataset}", show_header=False)
     for key, value in report.summary.items():
@@ -60,6 +61,8 @@ def command(dataset: str, samples: int, max_ratio: float, min_consistent: float,
             geo.add_row(t.key, str(t.frames), str(len(t.pairs)), _fmt(t.ratio_median), _fmt(t.ratio_max),
                         _fmt(t.consistent_min), "[red]FAIL[/red]" if t.failed else "ok" if t.pairs else "skipped")
         console.print(geo)
+    for reason in sorted({t.skipped for t in trajs if t.skipped}):
+        console.print(f"geometric check skipped for {sum(t.skipped == reason for t in trajs)} trajectories: {reason}")
     if json_path:
         write_json(json_path, report.to_dict())
     if report.ok:

@@ -13,12 +13,14 @@
 5. every frame decodes with the SPEC shape and dtype: rgb uint8 [H, W, 3]; depth one
    float32 channel "Y", finite and >= 0 with some valid pixels; normal float32 "R", "G",
    "B", unit length where depth is valid; semantic (ids in the class table) and
-   instance uint16 [H, W] ([H, W] is the 6-face strip for cubemap trajectories);
+   instance uint16 [H, W] (for cubemap trajectories [w, 6w], the faces side by side in
+   the paper's order, as the renderer writes them);
 6. geometric consistency (:mod:`panosuncg.data.consistency`): for ``samples`` pairs per
-   trajectory, frame t+1 is warped into frame t with the ground-truth depth and pose;
-   a pair fails when ``ratio`` (error with the ground truth / least error with a
-   perturbed pose) exceeds ``max_ratio`` or fewer than ``min_consistent`` of the valid
-   pixels are depth-consistent.
+   trajectory, frame t+1 is warped into frame t with the ground-truth depth and pose
+   (cubemap frames are first converted to equirect at height 2w); a pair fails when
+   ``ratio`` (error with the ground truth / least error with a perturbed pose) exceeds
+   ``max_ratio`` or fewer than ``min_consistent`` of the valid pixels are
+   depth-consistent.
 
 It also gathers a summary (frames, scenes, depth range, class frequencies) and can
 write a preview image of the checked pairs.
@@ -40,6 +42,8 @@ from panosuncg.data.manifest import EXT, MANIFEST, SPLITS, read_manifest, read_s
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_json, read_png, sha256_file
 from panosuncg.geometry import read_tum, relative_pose_np
+
+MIN_HEIGHT = 64
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,7 @@ class TrajectoryResult:
     frames: int
     pairs: list[PairResult] = field(default_factory=list)
     failed: list[PairResult] = field(default_factory=list)
+    skipped: str | None = None  # why no pair was checked, if so
 
     @property
     def ratio_median(self) -> float:
@@ -123,7 +128,8 @@ class CheckReport:
             "summary": self.summary,
             "trajectories": [
                 {"key": t.key, "frames": t.frames, "ratio_median": t.ratio_median, "ratio_max": t.ratio_max,
-                 "consistent_min": t.consistent_min, "ok": not t.failed, "pairs": [asdict(p) for p in t.pairs]}
+                 "consistent_min": t.consistent_min, "ok": not t.failed, "skipped": t.skipped,
+                 "pairs": [asdict(p) for p in t.pairs]}
                 for t in self.trajectories
             ],
         })
@@ -346,7 +352,7 @@ class _Checker:
         class_ids = {c["id"] for c in m["classes"]}
         jobs = []
         for key, info in m["trajectories"].items():
-            shape = (info["height"], info["width"]) if info["camera"] == "equirect" else (info["width"] // 6, info["width"])
+            shape = (info["height"], info["width"])  # cubemap: the film strip, w x 6w
             for i in range(info["frames"]):
                 rel = {mod: f"{key}/{mod}/{i:06d}.{EXT[mod]}" for mod in m["modalities"]}
                 rel = {k: v for k, v in rel.items() if v in on_disk}
@@ -378,7 +384,8 @@ class _Checker:
             summary["class_frequency"] = dict(sorted(freq.items(), key=lambda kv: -kv[1]))
 
     # 6. geometric consistency
-    def geometry(self, m: dict, poses: dict[str, np.ndarray], samples: int, max_ratio: float, min_consistent: float) -> None:
+    def geometry(self, m: dict, poses: dict[str, np.ndarray], samples: int, max_ratio: float,
+                 min_consistent: float, min_height: int) -> None:
         bad = {p.where for p in self.report.problems}
         jobs = []
         for key in sorted(m["trajectories"]):
@@ -387,7 +394,14 @@ class _Checker:
             res = TrajectoryResult(key, n)
             self.report.trajectories.append(res)
             T = poses.get(key)
-            if T is None or n < 2 or samples < 1:
+            height = info["height"] * (2 if info["camera"] == "cubemap" else 1)
+            if T is None:
+                res.skipped = "poses.txt unusable"
+            elif n < 2 or samples < 1:
+                res.skipped = "fewer than 2 frames" if n < 2 else "samples = 0"
+            elif height < min_height:
+                res.skipped = f"equirect height {height} < {min_height}: too coarse for a photometric check"
+            if res.skipped:
                 continue
             targets = np.unique(np.linspace(0, n - 2, min(samples, n - 1)).round().astype(int))
             for t in targets.tolist():
@@ -417,6 +431,7 @@ class _Checker:
             "consistent_min": min((p.consistent for r in self.report.trajectories for p in r.pairs), default=math.nan),
             "max_ratio": max_ratio,
             "min_consistent": min_consistent,
+            "skipped": sum(r.skipped is not None for r in self.report.trajectories),
         }
 
 
@@ -428,7 +443,7 @@ def _load_pair(root: Path, info: dict, files: list[str]):
         from panosuncg.geometry import cube_to_equi_np
         from panosuncg.render.renderer import strip_to_faces
 
-        h = info["width"] // 3
+        h = 2 * info["height"]  # equirect height matching the face size w
         rgb_t, rgb_s = (np.round(cube_to_equi_np(strip_to_faces(x.astype(np.float32)), h)).astype(np.uint8) for x in (rgb_t, rgb_s))
         d_t, d_s = (cube_to_equi_np(strip_to_faces(x), h, mode="nearest") for x in (d_t, d_s))
     return rgb_t, d_t, rgb_s, d_s
@@ -441,8 +456,8 @@ def _pair(root: Path, info: dict, files: list[str], T_src_tgt: np.ndarray, image
 
 
 def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 0.7, min_consistent: float = 0.5,
-                  preview: str | os.PathLike | None = None, workers: int | None = None,
-                  progress: bool = False) -> CheckReport:
+                  min_height: int = MIN_HEIGHT, preview: str | os.PathLike | None = None,
+                  workers: int | None = None, progress: bool = False) -> CheckReport:
     """Check a dataset directory (see module docstring).
 
     Args:
@@ -450,6 +465,9 @@ def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 
         samples: frame pairs checked geometrically per trajectory (evenly spaced; 0: none).
         max_ratio: largest accepted error ratio of a pair.
         min_consistent: smallest accepted fraction of depth-consistent pixels of a pair.
+        min_height: skip the geometric check of trajectories whose (equirect) height is
+            lower: there a 5-degree perturbation is under two pixels and render noise
+            hides it (at 32 x 64 correct frames reach ratios of 0.9).
         preview: write a PNG of the checked pairs here (worst trajectories first), if any
             pair was checked; its path is then ``report.summary["preview"]``.
         workers: threads for hashing and decoding (default: CPU count, at most 8).
@@ -478,7 +496,7 @@ def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 
             if T is not None:
                 poses[key] = T
         checker.frames(m, on_disk)
-        checker.geometry(m, poses, samples, max_ratio, min_consistent)
+        checker.geometry(m, poses, samples, max_ratio, min_consistent, min_height)
     report.problems.sort(key=lambda p: p.where)
     if preview is not None and any(t.pairs for t in report.trajectories):
         report.summary["preview"] = str(write_preview(root, m, report, preview))

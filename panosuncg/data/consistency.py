@@ -1,20 +1,20 @@
 """Geometric consistency of consecutive frames: does the ground truth explain the images?
 
 Frame s (e.g. t+1) is warped into frame t with t's ground-truth range depth and the
-relative pose ``T_s_t`` (the geometry module's Psi and xi, :func:`warp_equi`). Where
-the scene point of a target pixel is visible in the source too, the warped colour
-must match the target up to render noise. Visibility is decided by depth alone: the
-source's depth sampled where the point lands must equal the point's range in the
-source camera (within ``rel_tol``); otherwise the pixel is occluded (or the pose or
-depth is wrong).
+relative pose ``T_s_t`` (the geometry module's Psi and xi, as in :func:`warp_equi`).
+Where the scene point of a target pixel is visible in the source too, the warped colour
+must match the target up to render noise (both are compared after a 3x3 box filter).
+Visibility is decided by depth alone: the source's depth sampled where the point lands
+must equal the point's range in the source camera (within ``rel_tol``); otherwise the
+pixel is occluded (or the pose or depth is wrong).
 
 The same warp under deliberately wrong poses (``T_s_t`` offset by each of
 :data:`PERTURBATIONS`: +-5 degrees about each camera axis, +-0.2 m along each) gives the
 error of a mismatched geometry on the same pixels. The ground truth must be a clear
 local minimum of the photometric error:
-``ratio = error(ground truth) / min(error(perturbed))`` is about 0.3-0.5 for a correct
-dataset, and near or above 1 when a pose, a depth map or a frame is wrong (some
-perturbation then moves the pose closer to the truth).
+``ratio = error(ground truth) / min(error(perturbed))`` is about 0.3-0.6 for a correct
+dataset (lower at higher resolution), and near or above 1 when a pose, a depth map or a
+frame is wrong (some perturbation then moves the pose closer to the truth).
 """
 
 from __future__ import annotations
@@ -85,6 +85,10 @@ def warp_to_target(rgb_src: Tensor, depth_src: Tensor, depth_tgt: Tensor, T_src_
     return warped, ok[:, None]
 
 
+def _box3(x: Tensor) -> Tensor:
+    return torch.nn.functional.avg_pool2d(x, 3, stride=1, padding=1, count_include_pad=False)
+
+
 def pair_consistency(rgb_tgt: np.ndarray, depth_tgt: np.ndarray, rgb_src: np.ndarray, depth_src: np.ndarray,
                      T_src_tgt: np.ndarray, wrong: np.ndarray = PERTURBATIONS,
                      rel_tol: float = 0.05) -> tuple[PairConsistency, dict[str, np.ndarray]]:
@@ -113,7 +117,9 @@ def pair_consistency(rgb_tgt: np.ndarray, depth_tgt: np.ndarray, rgb_src: np.nda
         warped, ok = warp_to_target(src.expand(k + 1, -1, -1, -1), ds.expand(k + 1, -1, -1, -1),
                                     dt.expand(k + 1, -1, -1, -1), T, rel_tol)
     mask = ok[0, 0]
-    err = (warped - tgt).abs().mean(1) * mask  # [K + 1, H, W]
+    # compare 3x3 box-filtered images: render noise and sub-pixel resampling error average
+    # out, misalignment by a perturbation (several pixels) does not
+    err = (_box3(warped) - _box3(tgt)).abs().mean(1) * mask  # [K + 1, H, W]
     wts = cos_latitude_weights(*mask.shape) * mask
     total = float(wts.sum())
     means = (err * wts).sum((1, 2)) / total if total > 0 else torch.full((k + 1,), math.nan)
