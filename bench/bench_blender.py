@@ -1,0 +1,204 @@
+"""Peer comparison: the same scene and pose in Mitsuba 3 (ours) and Blender Cycles.
+
+Blender (``bpy`` 5.0.1 from PyPI) lives in its own virtual environment, so this script
+has three steps run by two interpreters::
+
+    .venv/bin/python bench/bench_blender.py prepare --dir /tmp/bb --height 512 --spp 16
+    /work/bpyenv/bin/python bench/bench_blender.py cycles --dir /tmp/bb
+    .venv/bin/python bench/bench_blender.py compare --dir /tmp/bb
+
+``prepare`` generates the scene (``scene.glb``: glTF y-up, which Blender's importer
+converts back to our z-up world) and a pose, renders it with our pipeline's path tracer
+(same resolution, samples and bounce limit; no denoising on either side) and times it,
+plus Mitsuba renders at other sample counts for the equal-time noise comparison.
+``cycles`` imports the glTF, gives emitters their radiance (``emission`` in the mesh
+extras), puts an equirectangular panoramic camera at the pose and times Cycles on the
+CPU with the same thread count. ``compare`` prints the throughput ratio and the noise
+(RMSE in 8-bit sRGB against each renderer's own high-sample reference) at equal time.
+Bounces: Mitsuba ``max_depth = d`` (d path segments) corresponds to Cycles
+``max_bounces = d - 1``. Never a test: a peer comparison only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def srgb8(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0, 1)
+    return np.round(np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055) * 255)
+
+
+def prepare(args) -> None:
+    import drjit as dr
+
+    from panosuncg import scenes
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    out = Path(args.dir)
+    out.mkdir(parents=True, exist_ok=True)
+    dr.set_thread_count(args.threads)
+    scene = scenes.generate_scene(args.seed, scenes.load_preset(args.preset))
+    scenes.save_scene(scene, out / "scene")
+    T = plan_trajectories(scene, 1, args.seed, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
+    d = scenes.to_mitsuba(scene)
+    r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.spp, max_depth=args.max_depth,
+                                                               denoise=False, modalities=("rgb",)))
+    r.rgb(T, 0)  # warm-up: trace and compile
+    times = []
+    for i in range(3):
+        t = time.perf_counter()
+        img = r.rgb(T, i + 1)
+        times.append(time.perf_counter() - t)
+    np.save(out / "mitsuba.npy", img)
+    noise = {}
+    for spp in args.noise_spp:
+        rr = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=spp, max_depth=args.max_depth,
+                                                                    denoise=False, modalities=("rgb",)))
+        rr.rgb(T, 0)
+        t = time.perf_counter()
+        np.save(out / f"mitsuba_spp{spp}.npy", rr.rgb(T, 7))
+        noise[spp] = time.perf_counter() - t
+    meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth,
+            "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_noise_s": noise,
+            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": r.mi.variant()}
+    ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
+                                                                 max_depth=args.max_depth, denoise=False, modalities=("rgb",)))
+    np.save(out / "mitsuba_ref.npy", ref.rgb(T, 99))
+    (out / "meta.json").write_text(json.dumps(meta, indent=2))
+    print(json.dumps(meta, indent=2))
+
+
+def cycles(args) -> None:
+    import bpy
+
+    out = Path(args.dir)
+    meta = json.loads((out / "meta.json").read_text())
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_scene.gltf(filepath=str(out / "scene" / "scene.glb"))
+    for obj in bpy.context.scene.objects:
+        if obj.type != "MESH":
+            continue
+        emission = obj.data.get("emission") or obj.get("emission")
+        if emission is None:
+            continue
+        e = np.asarray(list(emission), float)
+        strength = float(e.max())
+        for slot in obj.material_slots:
+            bsdf = slot.material.node_tree.nodes.get("Principled BSDF") if slot.material else None
+            if bsdf is not None:
+                bsdf.inputs["Emission Color"].default_value = (*(e / max(strength, 1e-9)), 1.0)
+                bsdf.inputs["Emission Strength"].default_value = strength
+    cam_data = bpy.data.cameras.new("pano")
+    cam_data.type = "PANO"
+    cam_data.panorama_type = "EQUIRECTANGULAR"
+    cam = bpy.data.objects.new("pano", cam_data)
+    bpy.context.scene.collection.objects.link(cam)
+    T = np.asarray(meta["T_wc"])
+    # OpenCV camera (x right, y down, z forward) -> Blender camera (x right, y up, looks along -z).
+    M = T.copy()
+    M[:3, :3] = T[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+    import mathutils
+
+    cam.matrix_world = mathutils.Matrix(M.tolist())
+    sc = bpy.context.scene
+    sc.camera = cam
+    sc.render.engine = "CYCLES"
+    sc.cycles.device = "CPU"
+    sc.render.resolution_x, sc.render.resolution_y = 2 * meta["height"], meta["height"]
+    sc.render.resolution_percentage = 100
+    sc.render.threads_mode = "FIXED"
+    sc.render.threads = meta["threads"]
+    sc.render.use_persistent_data = True
+    sc.cycles.use_adaptive_sampling = False
+    sc.cycles.use_denoising = False
+    bounces = meta["max_depth"] - 1
+    sc.cycles.max_bounces = bounces
+    sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = bounces
+    sc.cycles.transparent_max_bounces = bounces
+    sc.cycles.caustics_reflective = sc.cycles.caustics_refractive = True
+    sc.cycles.sample_clamp_indirect = 0.0
+    sc.render.image_settings.file_format = "OPEN_EXR"
+    sc.render.image_settings.color_depth = "32"
+    sc.view_settings.view_transform = "Standard"
+
+    def render(spp: int, name: str) -> float:
+        sc.cycles.samples = spp
+        sc.render.filepath = str(out / f"{name}.exr")
+        t = time.perf_counter()
+        bpy.ops.render.render(write_still=True)
+        return time.perf_counter() - t
+
+    render(1, "cycles_warmup")  # BVH build, kernel load (kept by persistent data)
+    if args.orientation_only:
+        return
+    res = {"cycles_s": [render(meta["spp"], "cycles") for _ in range(2)], "blender": bpy.app.version_string}
+    res["cycles_noise_s"] = {spp: render(spp, f"cycles_spp{spp}") for spp in meta["noise_spp"]}
+    res["cycles_ref_s"] = render(meta["ref_spp"], "cycles_ref")
+    (out / "cycles.json").write_text(json.dumps(res, indent=2))
+    print(json.dumps(res, indent=2))
+
+
+def _read_exr(path: Path) -> np.ndarray:
+    import OpenEXR
+
+    with OpenEXR.File(str(path), separate_channels=True) as f:
+        ch = f.channels()
+        return np.stack([np.asarray(ch[c].pixels, np.float32) for c in ("R", "G", "B")], -1)
+
+
+def compare(args) -> None:
+    from PIL import Image
+
+    out = Path(args.dir)
+    meta = json.loads((out / "meta.json").read_text())
+    cyc = json.loads((out / "cycles.json").read_text())
+    t_m, t_c = meta["mitsuba_s"], float(np.median(cyc["cycles_s"]))
+    rm, rc = np.load(out / "mitsuba_ref.npy"), _read_exr(out / "cycles_ref.exr")
+
+    def rmse(a, ref):
+        return float(np.sqrt(np.mean((srgb8(a) - srgb8(ref)) ** 2)))
+
+    noise = {"mitsuba": {spp: {"s": s, "rmse_srgb8": rmse(np.load(out / f"mitsuba_spp{spp}.npy"), rm)}
+                         for spp, s in meta["mitsuba_noise_s"].items()},
+             "cycles": {spp: {"s": s, "rmse_srgb8": rmse(_read_exr(out / f"cycles_spp{spp}.exr"), rc)}
+                        for spp, s in cyc["cycles_noise_s"].items()}}
+    side = np.concatenate([srgb8(np.load(out / "mitsuba.npy")), srgb8(_read_exr(out / "cycles.exr"))], 0)
+    Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
+    res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
+           "threads": meta["threads"], "mitsuba_s": t_m, "cycles_s": t_c, "speedup": t_c / t_m,
+           "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise}
+    print(json.dumps(res, indent=2))
+    (out / "compare.json").write_text(json.dumps(res, indent=2))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="step", required=True)
+    p = sub.add_parser("prepare")
+    p.add_argument("--preset", default="studio")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--height", type=int, default=512)
+    p.add_argument("--spp", type=int, default=16)
+    p.add_argument("--max-depth", type=int, default=4)
+    p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--ref-spp", type=int, default=256)
+    p.add_argument("--noise-spp", type=int, nargs="+", default=[4, 16, 64])
+    for name in ("prepare", "cycles", "compare"):
+        q = p if name == "prepare" else sub.add_parser(name)
+        q.add_argument("--dir", required=True)
+        if name == "cycles":
+            q.add_argument("--orientation-only", action="store_true", help="only the 1-spp warm-up render")
+    args = ap.parse_args()
+    {"prepare": prepare, "cycles": cycles, "compare": compare}[args.step](args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,139 @@
+"""Rendering and build throughput on this machine (results go to bench/RESULTS.md).
+
+Measures, on a generated scene and a planned trajectory:
+
+- a complete frame (RGB path-traced at the given quality + OIDN + geometry passes,
+  written to disk) and its parts, median over frames after two warm-up frames;
+- a bare ``mi.render`` of the same frame (same scene, sensor, path integrator and spp)
+  and the pipeline's overhead over it;
+- peak resident memory of the process;
+- optionally (``--dask``) a small build with 1 and 2 Dask workers (frames/s);
+- the projected core-hours of the ``panosuncg`` preset from the measured frame time.
+
+Usage::
+
+    .venv/bin/python bench/bench_render.py --preset studio --height 512 --frames 8 [--dask]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def median(xs: list[float]) -> float:
+    return float(np.median(xs))
+
+
+def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: int, quality: str) -> dict:
+    from panosuncg import scenes
+    from panosuncg.render.renderer import GUIDE_SPP, FrameRenderer, RenderSettings, write_frame
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    scene = scenes.generate_scene(0, scenes.load_preset(preset))
+    d = scenes.to_mitsuba(scene)
+    poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=frames + 2, min_frames=4))[0].T_wc
+    settings = RenderSettings(height=height, spp=spp, max_depth=max_depth, denoise_quality=quality)
+    t0 = time.perf_counter()
+    r = FrameRenderer(d, scenes.shape_labels(d), settings)
+    load_s = time.perf_counter() - t0
+    mi = r.mi
+    out = Path(tempfile.mkdtemp(prefix="bench_render_"))
+    rows = []
+    for i, T in enumerate(poses):
+        row = {}
+        t = time.perf_counter()
+        frame = r.render(T, i)
+        write_frame(out, i, frame)
+        row["frame_total_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        write_frame(out, i, frame)
+        row["write_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        r.geometry(T)
+        row["geometry_s"] = time.perf_counter() - t
+        r.sensor.set_pose(T)
+        t = time.perf_counter()
+        color = np.asarray(mi.render(r.scene, seed=i, spp=spp), dtype=np.float32)
+        row["bare_mi_render_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        aux = np.asarray(mi.render(r.scene, integrator=r.guides, seed=i, spp=min(spp, GUIDE_SPP)), dtype=np.float32)
+        row["guides_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:])
+        row["oidn_s"] = time.perf_counter() - t
+        rows.append(row)
+    res = {k: median([row[k] for row in rows[2:]]) for k in rows[0]}
+    res["overhead_vs_bare"] = res["frame_total_s"] / res["bare_mi_render_s"] - 1
+    res.update(scene_load_s=load_s, first_frame_s=rows[0]["frame_total_s"], frozen_recordings=r.recordings,
+               faces=int(len(scene.mesh(include_emitters=True).faces)), variant=mi.variant(),
+               peak_rss_mib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+    return res
+
+
+def dask_scaling(tmp: Path) -> dict:
+    """Frames/s of the same small build with 1 worker x 2 threads and 2 workers x 1 thread."""
+    from panosuncg.render.build import build
+    from panosuncg.render.config import config_from_dict
+
+    cfg = config_from_dict({
+        "name": "bench", "scenes": {"preset": "tiny", "count": 2, "seed": 0},
+        "splits": {"train": 2}, "trajectories": {"count": 1, "params": {"frames": 16, "min_frames": 4}},
+        "render": {"height": 128, "spp": 16}, "compute": {"chunk_frames": 8},
+    })
+    out = {}
+    for workers in (1, 2):
+        t = time.perf_counter()
+        rep = build(cfg, tmp / f"w{workers}", workers=workers)
+        dt = time.perf_counter() - t
+        out[f"workers_{workers}"] = {"seconds": dt, "frames": rep.frames, "frames_per_s": rep.frames / dt,
+                                     "peak_worker_rss_mib": max(rep.peak_rss_mib.values())}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="studio")
+    ap.add_argument("--height", type=int, default=512)
+    ap.add_argument("--spp", type=int, default=None, help="default: RenderSettings().spp")
+    ap.add_argument("--max-depth", type=int, default=None)
+    ap.add_argument("--quality", default=None, help="OIDN quality (default: RenderSettings)")
+    ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--dask", action="store_true", help="also measure Dask scaling 1 -> 2 workers")
+    ap.add_argument("--json", default=None, help="write results here")
+    args = ap.parse_args()
+
+    from panosuncg.render.config import load_build_config
+    from panosuncg.render.renderer import RenderSettings
+
+    dflt = RenderSettings()
+    spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.quality or dflt.denoise_quality
+    res = {"machine": {"cores": os.cpu_count(), "loadavg_before": os.getloadavg()},
+           "settings": {"preset": args.preset, "height": args.height, "spp": spp, "max_depth": depth, "oidn": quality}}
+    res["frame"] = frame_benchmark(args.preset, args.height, spp, depth, args.frames, quality)
+    paper = load_build_config("panosuncg")
+    n = paper.scenes.count * paper.trajectories.count * paper.trajectory_config().frames
+    scale = (paper.render.height / args.height) ** 2
+    res["projection_panosuncg"] = {
+        "frames": n, "assumes": "measured frame time scaled by pixel count to the preset's height",
+        "core_hours": n * res["frame"]["frame_total_s"] * scale * (os.cpu_count() or 1) / 3600,
+    }
+    if args.dask:
+        with tempfile.TemporaryDirectory() as tmp:
+            res["dask"] = dask_scaling(Path(tmp))
+    res["machine"]["loadavg_after"] = os.getloadavg()
+    text = json.dumps(res, indent=2, default=float)
+    print(text)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
