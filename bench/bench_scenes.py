@@ -1,10 +1,12 @@
 """Scene generator benchmark: variety over many seeds, generation speed, geometric checks.
 
-    .venv/bin/python bench/bench_scenes.py --seeds 50 [--preset apartment] [--check] [--json out.json]
+    .venv/bin/python bench/bench_scenes.py --seeds 50 [--preset apartment] [--check] [--exposure K] [--json out.json]
 
 Prints a Markdown report (distributions of room counts, floor areas, objects per
 category, triangles; generation time per scene, wall clock and CPU; with ``--check``
-the free-space reachability and manifold intersection results per scene).
+the free-space reachability and manifold intersection results per scene; with
+``--exposure K`` the 8-bit histograms of equirect renders (H = 64, 32 spp, Mitsuba
+``path`` integrator with default settings) from every room centre of the first K scenes).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ def main() -> None:
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--preset", default="apartment")
     ap.add_argument("--check", action="store_true", help="also run reachability and intersection checks")
+    ap.add_argument("--exposure", type=int, default=0, metavar="K", help="render rooms of the first K scenes")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
@@ -89,9 +92,46 @@ def main() -> None:
     for c in classes:
         v = np.array([r["objects_per_class"].get(c, 0) for r in rows])
         print(f"| {c} | {v.mean():.2f} | {v.min()} | {v.max()} | {(v > 0).sum()}/{n} |")
+    if args.exposure:
+        _exposure(cfg, range(args.first, args.first + args.exposure))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
+
+
+def _exposure(cfg, seeds, height: int = 64, spp: int = 32) -> None:
+    from panosuncg._mitsuba import mitsuba
+    from panosuncg.fileio import linear_to_srgb8
+    from panosuncg.render.sensors import sensor_dict
+    from panosuncg.scenes import generate_scene, to_mitsuba
+
+    mi = mitsuba()
+    means, clipped, dark, hist = [], [], [], np.zeros(8)
+    t0 = time.perf_counter()
+    for seed in seeds:
+        scene = generate_scene(seed, cfg)
+        d = to_mitsuba(scene)
+        for room in scene.rooms:
+            T = np.eye(4)
+            T[:3, :3] = [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]  # level camera looking along +x (SPEC 1)
+            T[:3, 3] = [*room.centre, 1.5]
+            sensor = sensor_dict(mi, "equirect", height, spp)
+            sensor["to_world"] = mi.ScalarTransform4f(T)
+            img = linear_to_srgb8(np.asarray(mi.render(mi.load_dict({**d, "sensor": sensor, "integrator": {"type": "path"}})))[..., :3])
+            means.append(img.mean())
+            clipped.append((img.max(-1) >= 255).mean())
+            dark.append((img.max(-1) <= 5).mean())
+            hist += np.histogram(img.mean(-1), bins=8, range=(0, 256))[0]
+    n = len(means)
+    print(f"\nExposure: {n} equirect renders ({2 * height}x{height}, {spp} spp, `path` defaults) from room centres "
+          f"at 1.5 m, {time.perf_counter() - t0:.0f} s:\n")
+    print("| quantity | distribution |\n|---|---|")
+    print(f"| mean 8-bit sRGB value | {_stats(means)} |")
+    print(f"| clipped pixels (max channel = 255) | {_stats(np.array(clipped) * 100)} % |")
+    print(f"| black pixels (max channel <= 5) | {_stats(np.array(dark) * 100)} % |")
+    print(f"| renders with mean in [80, 160] | {sum(80 <= m <= 160 for m in means)}/{n} |")
+    print(f"| renders with < 2 % clipped | {sum(c < 0.02 for c in clipped)}/{n} |")
+    print(f"| luminance histogram, 8 bins of 32 | {' / '.join(f'{100 * h / hist.sum():.1f}' for h in hist)} % |")
 
 
 if __name__ == "__main__":

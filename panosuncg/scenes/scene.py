@@ -171,8 +171,8 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
         if views:
             add("outside", "view", concat(views), "outside", emission=(window_rad,) * 3)
             instance += 1
-    rad = config.lighting.ceiling_radiance
     for room in plan.rooms:
+        rad = config.lighting.ceiling_radiance * _exposure_gain(room, lib, plan)
         lights = layout.ceiling_lights(plan, room, config.lighting.light_area_fraction)
         add("light", "fixture", concat([fx for fx, _ in lights]), "white_paint")
         add("light", "panel", concat([em for _, em in lights]), "light", emission=(rad, rad * 0.97, rad * 0.9))
@@ -187,6 +187,25 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
     meta = {"generator": GENERATOR, "version": GENERATOR_VERSION, "package_version": __version__,
             "seed": seed, "config": config.model_dump(mode="json")}
     return Scene(meta, objects, lib.materials, plan.rooms, plan.doors, plan.windows, plan.wall_thickness)
+
+
+def _exposure_gain(room: Room, lib: MaterialLibrary, plan) -> float:
+    """Scale of a room's light so rooms of dark and light finishes render alike.
+
+    In a closed diffuse room the light leaving the surfaces goes as rho / (1 - rho) for
+    mean albedo rho (interreflections); the gain cancels that relative to rho = 0.55 (a typical room).
+    """
+    from panosuncg.fileio import srgb8_to_linear
+
+    def albedo(slot: str) -> float:
+        m = lib.materials[lib.get(slot, room.type)]
+        return float(srgb8_to_linear(np.round(np.asarray(m.color) * 255).astype(np.uint8)).mean())
+
+    perimeter = float(np.sum(np.linalg.norm(np.diff(np.asarray(room.interior + room.interior[:1]), axis=0), axis=1)))
+    areas = np.array([room.area, room.area, perimeter * plan.height])
+    rho = float(np.dot(areas, [albedo(f"floor_{room.index}"), albedo("ceiling"), albedo(f"wall_{room.index}")]) / areas.sum())
+    rho = min(max(rho, 0.1), 0.8)
+    return float(np.clip(((1 - rho) / rho) / (0.45 / 0.55), 0.5, 2.0))
 
 
 # ----------------------------------------------------------------------------- files
