@@ -11,7 +11,7 @@ import click
 @click.argument("dataset", type=click.Path(exists=True, file_okay=False))
 @click.option("--scene", default=None, help="Scene id (default: the first in the manifest).")
 @click.option("--traj", default=None, help="Trajectory id (default: the first of the scene).")
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="Contact sheet PNG (default DATASET/preview_<scene>_<traj>.png).")
+@click.option("--out", type=click.Path(dir_okay=False), default=None, help="Contact sheet PNG (default ./preview_<scene>_<traj>.png; never inside DATASET, whose files the manifest lists).")
 @click.option("--frames", "max_frames", default=6, show_default=True, help="Frames shown in the contact sheet.")
 def preview(dataset: str, scene: str | None, traj: str | None, out: str | None, max_frames: int) -> None:
     """Contact sheet of a trajectory (RGB, depth, normals, semantics) and a top-down map."""
@@ -23,7 +23,7 @@ def preview(dataset: str, scene: str | None, traj: str | None, out: str | None, 
         if traj is None:
             trajs = sorted(p.name for p in (Path(dataset) / scene).glob("traj_*") if p.is_dir())
             traj = t or (trajs[0] if trajs else "traj_00")
-    out_path = Path(out) if out else Path(dataset) / f"preview_{scene}_{traj}.png"
+    out_path = Path(out) if out else Path(f"preview_{scene}_{traj}.png")
     contact_sheet(dataset, scene, traj, out_path, max_frames=max_frames)
     click.echo(f"contact sheet: {out_path}")
     map_path = out_path.with_name(out_path.stem + "_map.png")

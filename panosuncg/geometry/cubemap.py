@@ -48,8 +48,15 @@ def face_rays(w: int, *, device=None, dtype=torch.float32, normalize: bool = Tru
     """Ray of every face pixel centre in the panorama camera frame, [6, w, w, 3].
 
     With ``normalize=False`` the rays are the points on the cube of half-size w/2
-    (in pixel units), useful for cube-surface geometry.
+    (in pixel units), useful for cube-surface geometry. Cached per (w, dtype, normalize);
+    treat the result as read-only.
     """
+    return _face_rays(w, dtype, normalize).to(device)
+
+
+@functools.lru_cache(maxsize=64)
+def _face_rays(w: int, dtype: torch.dtype, normalize: bool) -> Tensor:
+    device = None
     idx = torch.arange(w, device=device, dtype=dtype) + 0.5 - w / 2
     i, j = torch.meshgrid(idx, idx, indexing="ij")
     local = torch.stack([j, i, torch.full_like(i, w / 2)], dim=-1)  # [w, w, 3]

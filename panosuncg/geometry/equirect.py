@@ -11,6 +11,7 @@ All functions are pure torch, batched over leading dimensions and differentiable
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
@@ -59,8 +60,13 @@ def rays_to_angles(d: Tensor, eps: float = 1e-12) -> tuple[Tensor, Tensor]:
 
 
 def equirect_rays(height: int, width: int | None = None, *, device=None, dtype=torch.float32) -> Tensor:
-    """Unit ray of every pixel centre, [H, W, 3] in the camera frame."""
-    lon, lat = pixel_grid_angles(height, width, device=device, dtype=dtype)
+    """Unit ray of every pixel centre, [H, W, 3] in the camera frame (cached; read-only)."""
+    return _equirect_rays(height, 2 * height if width is None else width, dtype).to(device)
+
+
+@functools.lru_cache(maxsize=64)
+def _equirect_rays(height: int, width: int, dtype: torch.dtype) -> Tensor:
+    lon, lat = pixel_grid_angles(height, width, dtype=dtype)
     return angles_to_rays(lon, lat)
 
 
