@@ -52,11 +52,12 @@ def prepare(args) -> None:
     r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.spp, max_depth=args.max_depth,
                                                                denoise=False, modalities=("rgb",)))
     r.rgb(T, 0)  # warm-up: trace and compile
-    times = []
+    times, cpu = [], []
     for i in range(3):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         img = r.rgb(T, i + 1)
         times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     np.save(out / "mitsuba.npy", img)
     noise = {}
     for spp in args.noise_spp:
@@ -67,7 +68,7 @@ def prepare(args) -> None:
         np.save(out / f"mitsuba_spp{spp}.npy", rr.rgb(T, 7))
         noise[spp] = time.perf_counter() - t
     meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth,
-            "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_noise_s": noise,
+            "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_noise_s": noise,
             "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": r.mi.variant()}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
                                                                  max_depth=args.max_depth, denoise=False, modalities=("rgb",)))
@@ -129,17 +130,21 @@ def cycles(args) -> None:
     sc.render.image_settings.color_depth = "32"
     sc.view_settings.view_transform = "Standard"
 
+    cpu: list[float] = []
+
     def render(spp: int, name: str) -> float:
         sc.cycles.samples = spp
         sc.render.filepath = str(out / f"{name}.exr")
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         bpy.ops.render.render(write_still=True)
+        cpu.append(time.process_time() - c)
         return time.perf_counter() - t
 
     render(1, "cycles_warmup")  # BVH build, kernel load (kept by persistent data)
     if args.orientation_only:
         return
     res = {"cycles_s": [render(meta["spp"], "cycles") for _ in range(2)], "blender": bpy.app.version_string}
+    res["cycles_cpu_s"] = cpu[1:3]
     res["cycles_noise_s"] = {spp: render(spp, f"cycles_spp{spp}") for spp in meta["noise_spp"]}
     res["cycles_ref_s"] = render(meta["ref_spp"], "cycles_ref")
     (out / "cycles.json").write_text(json.dumps(res, indent=2))
@@ -174,6 +179,8 @@ def compare(args) -> None:
     Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
            "threads": meta["threads"], "mitsuba_s": t_m, "cycles_s": t_c, "speedup": t_c / t_m,
+           "mitsuba_cpu_s": meta["mitsuba_cpu_s"], "cycles_cpu_s": float(np.median(cyc["cycles_cpu_s"])),
+           "speedup_cpu": float(np.median(cyc["cycles_cpu_s"])) / meta["mitsuba_cpu_s"],
            "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise}
     print(json.dumps(res, indent=2))
     (out / "compare.json").write_text(json.dumps(res, indent=2))

@@ -47,31 +47,27 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: 
     mi = r.mi
     out = Path(tempfile.mkdtemp(prefix="bench_render_"))
     rows = []
+
+    def timed(row: dict, key: str, fn):
+        w, c = time.perf_counter(), time.process_time()
+        value = fn()
+        row[key + "_s"], row[key + "_cpu_s"] = time.perf_counter() - w, time.process_time() - c
+        return value
+
     for i, T in enumerate(poses):
-        row = {}
-        t = time.perf_counter()
-        frame = r.render(T, i)
-        write_frame(out, i, frame)
-        row["frame_total_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        write_frame(out, i, frame)
-        row["write_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        r.geometry(T)
-        row["geometry_s"] = time.perf_counter() - t
+        row: dict = {}
+        frame = timed(row, "frame_total", lambda T=T, i=i: (f := r.render(T, i), write_frame(out, i, f))[0])
+        timed(row, "write", lambda frame=frame, i=i: write_frame(out, i, frame))
+        timed(row, "geometry", lambda T=T: r.geometry(T))
         r.sensor.set_pose(T)
-        t = time.perf_counter()
-        color = np.asarray(mi.render(r.scene, seed=i, spp=spp), dtype=np.float32)
-        row["bare_mi_render_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        aux = np.asarray(mi.render(r.scene, integrator=r.guides, seed=i, spp=min(spp, GUIDE_SPP)), dtype=np.float32)
-        row["guides_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:])
-        row["oidn_s"] = time.perf_counter() - t
+        color = timed(row, "bare_mi_render", lambda i=i: np.asarray(mi.render(r.scene, seed=i, spp=spp), dtype=np.float32))
+        aux = timed(row, "guides", lambda i=i: np.asarray(
+            mi.render(r.scene, integrator=r.guides, seed=i, spp=min(spp, GUIDE_SPP)), dtype=np.float32))
+        timed(row, "oidn", lambda color=color, aux=aux: r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:]))
         rows.append(row)
     res = {k: median([row[k] for row in rows[2:]]) for k in rows[0]}
     res["overhead_vs_bare"] = res["frame_total_s"] / res["bare_mi_render_s"] - 1
+    res["overhead_vs_bare_cpu"] = res["frame_total_cpu_s"] / res["bare_mi_render_cpu_s"] - 1
     res.update(scene_load_s=load_s, first_frame_s=rows[0]["frame_total_s"], frozen_recordings=r.recordings,
                faces=int(len(scene.mesh(include_emitters=True).faces)), variant=mi.variant(),
                peak_rss_mib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
@@ -123,7 +119,7 @@ def main() -> None:
     scale = (paper.render.height / args.height) ** 2
     res["projection_panosuncg"] = {
         "frames": n, "assumes": "measured frame time scaled by pixel count to the preset's height",
-        "core_hours": n * res["frame"]["frame_total_s"] * scale * (os.cpu_count() or 1) / 3600,
+        "core_hours_from_cpu_time": n * res["frame"]["frame_total_cpu_s"] * scale / 3600,
     }
     if args.dask:
         with tempfile.TemporaryDirectory() as tmp:

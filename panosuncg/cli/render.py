@@ -10,7 +10,7 @@ import click
 @click.argument("traj_dir", type=click.Path(exists=True, file_okay=False))
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Output folder (frames go to <modality>/NNNNNN.*).")
 @click.option("--height", default=512, show_default=True, type=click.IntRange(2), help="Equirect height H (width 2H; cube faces H/2).")
-@click.option("--spp", default=16, show_default=True, type=click.IntRange(1), help="Path-tracer samples per pixel.")
+@click.option("--spp", default=4, show_default=True, type=click.IntRange(1), help="Path-tracer samples per pixel.")
 @click.option("--max-depth", default=4, show_default=True, type=click.IntRange(1), help="Path length limit (2 = direct light only).")
 @click.option("--cubemap", is_flag=True, help="Render six cube faces (stored as a 6w x w strip, paper face order).")
 @click.option("--no-denoise", is_flag=True, help="Skip Open Image Denoise.")

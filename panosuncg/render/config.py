@@ -75,7 +75,7 @@ class RenderSection(_Strict):
 
     height: Annotated[int, Field(ge=2, multiple_of=2)] = 512
     camera: Literal["equirect", "cubemap"] = "equirect"
-    spp: Annotated[int, Field(ge=1)] = 16
+    spp: Annotated[int, Field(ge=1)] = 4
     max_depth: Annotated[int, Field(ge=1)] = 4
     denoise: bool = True
     denoise_quality: Literal["fast", "balanced", "high"] = "fast"

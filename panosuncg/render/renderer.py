@@ -52,7 +52,7 @@ class RenderSettings:
 
     height: int = 512
     camera: str = "equirect"
-    spp: int = 16
+    spp: int = 4
     max_depth: int = 4
     denoise: bool = True
     denoise_quality: str = "fast"
