@@ -135,6 +135,18 @@ def test_load_detects_tampered_scene_json(tmp_path, tiny):
         load_scene(tmp_path)
 
 
+def test_explicit_room_types_and_density(tmp_path):
+    path = tmp_path / "flat.toml"
+    path.write_text('[layout]\nroom_types = ["kitchen", "bathroom"]\n[furniture]\ndensity = 0.0\n')
+    cfg = load_config(path)
+    assert cfg.name == "flat"
+    scene = generate_scene(1, cfg)
+    assert [r.type for r in scene.rooms] == ["kitchen", "bathroom"]
+    sparse = sum(o.semantic not in STRUCTURE for o in scene.objects)
+    dense = generate_scene(1, cfg.model_copy(update={"furniture": cfg.furniture.model_copy(update={"density": 2.0})}))
+    assert sum(o.semantic not in STRUCTURE for o in dense.objects) > sparse
+
+
 def test_variety_of_plans():
     """Layouts alone (fast): room counts in range, L-shaped rooms and every room type occur."""
     cfg = load_preset("apartment").layout

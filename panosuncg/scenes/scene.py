@@ -227,12 +227,13 @@ def save_scene(scene: Scene, out_dir: str | os.PathLike) -> None:
     write_json(out / "scene.json", scene_json(scene))
 
 
-def load_scene(scene_dir: str | os.PathLike) -> Scene:
+def load_scene(scene_dir: str | os.PathLike, verify: bool = True) -> Scene:
     """Regenerate (or re-import) the scene described by ``scene_dir/scene.json``.
 
-    Procedural scenes are regenerated from seed and config and checked against the
-    recorded content hashes; imported scenes are re-imported from the recorded source
-    after checking its sha256.
+    Procedural scenes are regenerated from seed and config and, with ``verify``,
+    checked against the recorded content hashes (a mismatch means another numpy or
+    platform produced different arrays); imported scenes are re-imported from the
+    recorded source after checking its sha256.
     """
     path = Path(scene_dir) / "scene.json"
     meta = read_json(path)
@@ -244,9 +245,9 @@ def load_scene(scene_dir: str | os.PathLike) -> Scene:
         if "seed" not in meta or "config" not in meta:
             raise PanosuncgError("scene.json needs 'seed' and 'config'", path)
         scene = generate_scene(int(meta["seed"]), config_from_dict(meta["config"], path))
-        if "hashes" in meta and meta["hashes"] != scene.content_hash():
-            raise PanosuncgError("regenerated scene differs from the recorded hashes "
-                                 "(different numpy or platform?)", path)
+        if verify and "hashes" in meta and meta["hashes"] != scene.content_hash():
+            raise PanosuncgError("regenerated scene differs from the recorded hashes (different numpy or "
+                                 "platform? load_scene(..., verify=False) skips this check)", path)
         return scene
     from panosuncg.scenes.importer import IMPORT_GENERATOR, reimport
 
