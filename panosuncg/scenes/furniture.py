@@ -200,11 +200,12 @@ def office_chair(rng, seat_slot: str) -> Item:
     return it
 
 
-def sofa(rng, seats: int, slot: str, cls: str = "sofa") -> Item:
-    arm = _u(rng, 0.1, 0.2)
-    sw = _u(rng, 0.55, 0.7)
-    w, d = seats * sw + 2 * arm, _u(rng, 0.82, 0.95)
-    sh, bh, ah = _u(rng, 0.4, 0.46), _u(rng, 0.72, 0.9), _u(rng, 0.52, 0.65)
+def sofa(rng, seats: int, slot: str, cls: str = "sofa", compact: bool = False) -> Item:
+    """Sofa (or armchair with ``seats=1``); ``compact``: slim arms, narrow seats, low back."""
+    arm = 0.1 if compact else _u(rng, 0.1, 0.2)
+    sw = _u(rng, 0.5, 0.55) if compact else _u(rng, 0.55, 0.7)
+    w, d = seats * sw + 2 * arm, _u(rng, 0.8, 0.86) if compact else _u(rng, 0.82, 0.95)
+    sh, bh, ah = _u(rng, 0.4, 0.46), _u(rng, 0.66, 0.72) if compact else _u(rng, 0.72, 0.9), _u(rng, 0.52, 0.6)
     bt = _u(rng, 0.16, 0.24)
     leg = _u(rng, 0.04, 0.12)
     it = Item(cls)
@@ -495,7 +496,7 @@ class RoomFurnisher:
             if not self.inner.contains(Point(c + n * (t / 2 + 0.1))):
                 n = -n
             a = np.array([1.0, 0.0]) if d.axis == 0 else np.array([0.0, 1.0])
-            hw = d.width / 2 + 0.25
+            hw = d.width / 2 + 0.14  # the casing and a hand's width
             face = c + n * (t / 2 - 0.01)
             zone = Polygon([face - a * hw, face + a * hw, face + a * hw + n * 1.2, face - a * hw + n * 1.2])
             self.occ.append((zone, 0.0 if d.rooms[1] >= 0 else 0.02, 2.4))
@@ -768,7 +769,7 @@ def _bed_group(f: RoomFurnisher, ctx: dict) -> None:
     rng = f.rng
     slot = _wood(rng) if rng.random() < 0.7 else "fabric_b"
     b = None
-    for variant in ("head", "head", "side", "side"):
+    for variant in ("head", "head", "side", "side")[min(ctx.get("attempt", 0), 2):]:
         it = bed(rng, slot)
         if variant == "side":
             it = _turned(it)
@@ -829,11 +830,11 @@ def _dining_group(f: RoomFurnisher) -> None:
     _clutter_on(f, t, int(f.rng.integers(0, 3) * f.clutter_level))
 
 
-def _kitchen_run(f: RoomFurnisher, segs=None) -> Placed | None:
+def _kitchen_run(f: RoomFurnisher, segs=None, max_modules: int = 6) -> Placed | None:
     rng = f.rng
     segs = sorted(f.walls if segs is None else segs, key=lambda s: -s[3])
     for seg in segs[:3]:
-        for modules in range(min(6, int((seg[3] - 0.05) / 0.6)), 1, -1):
+        for modules in range(min(max_modules, int((seg[3] - 0.05) / 0.6)), 1, -1):
             it = counter(rng, modules * 0.6, with_cooktop=True)
             c = f.on_wall(it, tries=8, segs=[seg], gap=0.005)
             if c is None:
@@ -857,8 +858,8 @@ def _kitchen_run(f: RoomFurnisher, segs=None) -> Placed | None:
 
 
 def _kitchen_anchor(f: RoomFurnisher, ctx: dict) -> None:
-    run = _kitchen_run(f)
-    if run is not None and f.chance(0.35):
+    run = _kitchen_run(f, max_modules=6 - ctx.get("attempt", 0) // 2)
+    if run is not None and ctx.get("attempt", 0) < 2 and f.chance(0.35):
         n = -run.R[:2, 1]
         _kitchen_run(f, [s for s in f.walls if abs(np.dot(s[2], n)) < 0.1])
     if f.chance(0.9):
@@ -885,8 +886,10 @@ def _living_anchor(f: RoomFurnisher, ctx: dict) -> None:
         ctx["coffee"] = f.in_front(table(rng, "coffee", _wood(rng)), s, rng.uniform(0.35, 0.5))
         return ctx["coffee"] is not None
 
-    for seats, then in ((int(rng.integers(2, 4)), front_group), (2, front_group), (2, None)):
-        ctx["sofa"] = f.on_wall(sofa(rng, seats, "fabric_a"), tries=25, then=then)
+    variants = ((int(rng.integers(2, 4)), False, front_group), (2, False, front_group), (2, True, front_group),
+                (2, True, None))
+    for seats, compact, then in variants[min(ctx.get("attempt", 0) // 2, 2):]:
+        ctx["sofa"] = f.on_wall(sofa(rng, seats, "fabric_a", compact=compact), tries=25, then=then)
         if ctx["sofa"] is not None:
             break
     if ctx["alone"]:
@@ -1038,7 +1041,8 @@ def furnish_room(f: RoomFurnisher, n_rooms: int, anchor_tries: int = 6) -> None:
     centre (else without it), then the corridors are reserved, then the rest."""
     anchor, rest = PROGRAMS[f.room.type]
     ctx: dict = {"alone": n_rooms == 1}
-    for _ in range(anchor_tries):
+    for attempt in range(anchor_tries):  # later attempts try smaller variants
+        ctx = {"alone": n_rooms == 1, "attempt": attempt}
         cp = f.checkpoint()
         anchor(f, ctx)
         if f.open_routes():
