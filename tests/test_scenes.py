@@ -115,6 +115,21 @@ def test_same_seed_identical_different_seed_different(tiny):
     assert hc["geometry"] != a.content_hash()["geometry"] and hc["textures"] != a.content_hash()["textures"]
 
 
+def test_identical_across_processes(tiny):
+    """No dependence on Python's per-process hash seed or on generation order."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = ("import json; from panosuncg.scenes import generate_scene, load_preset; "
+            "print(json.dumps(generate_scene(9, load_preset('tiny')).content_hash()))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONHASHSEED": "12345"}).stdout
+    generate_scene(3, tiny)  # another scene first in this process
+    assert json.loads(out) == generate_scene(9, tiny).content_hash()
+
+
 def test_save_load_regenerates_bit_identically(tmp_path, apartments):
     scene = apartments[0]
     save_scene(scene, tmp_path / "s")
