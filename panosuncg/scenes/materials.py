@@ -148,7 +148,8 @@ def carpet(rng, n, base) -> np.ndarray:
 
 
 def plaster(rng, n, base) -> np.ndarray:
-    img = np.asarray(base, dtype=np.float32) * (1 + 0.04 * noise(rng, n, 2.2))[..., None]
+    """Painted plaster: a soft stucco mottle (enough texture for photometric matching)."""
+    img = np.asarray(base, dtype=np.float32) * (1 + 0.07 * noise(rng, n, 1.8))[..., None]
     return _to_u8(img)
 
 

@@ -132,9 +132,9 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
     objects: list[SceneObject] = []
     instance = 1
 
-    def add(cls: str, part: str, mesh, slot: str, room_type: str | None = None, emission=None, inst=None):
+    def add(cls: str, part: str, mesh, slot: str, room_type: str | None = None, emission=None):
         mat = lib.get(slot, room_type)
-        objects.append(make_object(f"{cls}#{inst or instance}/{part}", CLASS_ID[cls], inst or instance, mesh,
+        objects.append(make_object(f"{cls}#{instance}/{part}", CLASS_ID[cls], instance, mesh,
                                    mat, lib.materials[mat].texture_size_m, emission))
 
     H = plan.height
