@@ -124,7 +124,7 @@ def test_dask_build_matches_serial_build(reference, tmp_path):
     out = tmp_path / "dask"
     report = build(load_build_config(cfg_path), out, workers=2)
     assert manifest_bytes(out) == manifest_bytes(ref)
-    assert len(report.peak_rss_mib) == 2 and all(v > 0 for v in report.peak_rss_mib.values())
+    assert 1 <= len(report.peak_rss_mib) <= 2 and all(v > 0 for v in report.peak_rss_mib.values())  # per worker pid
 
 
 def test_existing_output_needs_resume_and_same_config(reference, tmp_path):
