@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import tempfile
 import time
 from pathlib import Path
@@ -34,6 +33,7 @@ def median(xs: list[float]) -> float:
 
 def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: int, quality: str) -> dict:
     from panosuncg import scenes
+    from panosuncg.render.build import peak_rss_mib
     from panosuncg.render.renderer import GUIDE_SPP, FrameRenderer, RenderSettings, write_frame
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
@@ -70,7 +70,7 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: 
     res["overhead_vs_bare_cpu"] = res["frame_total_cpu_s"] / res["bare_mi_render_cpu_s"] - 1
     res.update(scene_load_s=load_s, first_frame_s=rows[0]["frame_total_s"], frozen_recordings=r.recordings,
                faces=int(len(scene.mesh(include_emitters=True).faces)), variant=mi.variant(),
-               peak_rss_mib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+               peak_rss_mib=peak_rss_mib())
     return res
 
 
@@ -81,7 +81,7 @@ def dask_scaling(tmp: Path) -> dict:
 
     cfg = config_from_dict({
         "name": "bench", "scenes": {"preset": "tiny", "count": 2, "seed": 0},
-        "splits": {"train": 2}, "trajectories": {"count": 1, "params": {"frames": 16, "min_frames": 4}},
+        "splits": {"train": 2}, "trajectories": {"count": 1, "params": {"frames": 16, "min_frames": 4, "clearance": 0.3}},
         "render": {"height": 128, "spp": 16}, "compute": {"chunk_frames": 8},
     })
     out = {}

@@ -75,7 +75,15 @@ def _stage(out: Path, name: str) -> Path:
     return p
 
 
-def _peak_rss_mib() -> float:
+def peak_rss_mib() -> float:
+    """Peak resident memory of this process (MiB). Linux's VmHWM belongs to the address
+    space, unlike ``ru_maxrss``, which a spawned worker inherits from its parent."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -90,7 +98,7 @@ def task_scene(out: str, scene_id: str, seed: int, config: dict) -> dict:
         staged = _stage(out_p, scene_id)
         save_scene(generate_scene(seed, cfg.scene_config()), staged)
         _publish(staged, final)
-    return {"files": _hash_tree(final, out_p), "rss_mib": _peak_rss_mib(), "pid": os.getpid()}
+    return {"files": _hash_tree(final, out_p), "rss_mib": peak_rss_mib(), "pid": os.getpid()}
 
 
 def task_plan(out: str, scene_id: str, seed: int, config: dict) -> dict:
@@ -118,7 +126,7 @@ def task_plan(out: str, scene_id: str, seed: int, config: dict) -> dict:
         for p in sorted(d.iterdir()):
             if p.is_file():
                 files[p.relative_to(out_p).as_posix()] = sha256_file(p)
-    return {"trajectories": trajs, "files": files, "rss_mib": _peak_rss_mib(), "pid": os.getpid()}
+    return {"trajectories": trajs, "files": files, "rss_mib": peak_rss_mib(), "pid": os.getpid()}
 
 
 def _frame_count(traj_dir: Path) -> int:
@@ -146,7 +154,7 @@ def task_frames(out: str, scene_id: str, traj_id: str, start: int, stop: int, ba
         "files": {prefix + k: v for k, v in hashes.items()},
         "frames": stop - start,
         "seconds": time.perf_counter() - t0,
-        "rss_mib": _peak_rss_mib(),
+        "rss_mib": peak_rss_mib(),
         "pid": os.getpid(),
     }
 
