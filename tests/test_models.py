@@ -42,7 +42,7 @@ def test_constant_field_stays_constant_through_dispnet(mode):
 def test_smooth_field_stays_continuous_across_faces():
     w = 16
     field = smooth_field(G.face_rays(w)).permute(0, 3, 1, 2).contiguous()  # [6, 3, w, w]
-    layer = conv("cube", 3, 3, 3, act=False)
+    layer = conv("cube", 3, 3, 3, act=None)
     with torch.no_grad():
         layer[1].weight.zero_()
         for c in range(3):

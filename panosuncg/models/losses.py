@@ -5,8 +5,7 @@ L_all = L_rec + lambda_pose L_pose + lambda_sm L_sm + lambda_exp L_exp, where
 - L_rec, the spherical photometric loss: the target cubemap is back-projected with its
   depth (Psi), moved into each source camera by T_src_tgt, projected onto the source
   sphere and sampled across faces (xi); the error is the explainability-weighted L1,
-  averaged over pixels, sources and the 4 scales (each scale's disparity and mask are
-  upsampled to full resolution before warping, as in monodepth2);
+  averaged over pixels, sources and the 4 scales (each at its own resolution);
 - L_pose = mean over batch and sources of sqrt(mean_f ||p'_f - mean_f p'_f||^2), with
   p'_f the 6-vector (t, axis-angle) of face f's pose mapped to the front-face frame;
 - L_exp = -mean log X (cross-entropy of the masks against 1), mean over scales;
@@ -28,7 +27,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from panosuncg.geometry import warp_cube, warp_equi
-from panosuncg.models.networks import DepthPoseModel, Mode, Upsample, make_pad
+from panosuncg.models.networks import DepthPoseModel, Mode, make_pad
 
 
 @dataclass(frozen=True)
@@ -49,6 +48,7 @@ def _flat(x: Tensor, mode: Mode) -> Tensor:
 
 
 def _like(y: Tensor, x: Tensor) -> Tensor:
+    """Reshape a flat result back to the leading dimensions of ``x``."""
     return y.reshape(*x.shape[:-3], *y.shape[-3:])
 
 
@@ -111,16 +111,16 @@ def explainability_loss(masks: list[Tensor]) -> Tensor:
     return torch.stack([F.binary_cross_entropy(m, torch.ones_like(m)) for m in masks]).mean()
 
 
-def _source_mask(masks: Tensor, k: int, mode: Mode) -> Tensor:
-    return masks[:, :, k : k + 1] if mode == "cube" else masks[:, k : k + 1]
-
-
-def _upsample(x: Tensor, factor: int, mode: Mode) -> Tensor:
-    return _like(Upsample(mode, factor)(_flat(x, mode)), x) if factor > 1 else x
+def _downsample(x: Tensor, factor: int, mode: Mode) -> Tensor:
+    """Area-downsample images [B, (6,) C, h, w] by ``factor`` (block means never cross a face edge)."""
+    return _like(F.avg_pool2d(_flat(x, mode), factor), x) if factor > 1 else x
 
 
 def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pose_override: Tensor | None = None) -> dict[str, Tensor]:
     """Run both networks on a snippet batch and evaluate the objective.
+
+    Each scale s compares the target with the sources warped by the scale's own depth,
+    at that scale's resolution (images area-downsampled by 2**s), as in SfMLearner.
 
     Args:
         model: the networks (its ``mode`` fixes the image layout).
@@ -132,9 +132,10 @@ def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pos
         ``{"loss", "rec", "pose", "sm", "exp"}`` scalars (``loss`` is the weighted sum).
     """
     mode = model.mode
-    s_len = rgb.shape[1]
+    b, s_len = rgb.shape[:2]
     t = s_len // 2
     src_idx = [i for i in range(s_len) if i != t]
+    n_src = len(src_idx)
     tgt, src = rgb[:, t], rgb[:, src_idx]
     disps = model.depth(tgt)
     out = model.pose(tgt, src)
@@ -142,24 +143,26 @@ def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pos
     warp = warp_cube if mode == "cube" else warp_equi
     use_masks = weights.exp > 0
     reduce = (lambda e: e.min(0).values) if weights.min_reproj else (lambda e: e.mean(0))
-    static = None
-    if weights.automask:
-        ident = torch.stack([photometric_error(src[:, k], tgt, mode, weights.ssim) for k in range(len(src_idx))])
-        static = reduce(ident)
     rec = []
-    full = tgt.shape[-1]
     for s, disp in enumerate(disps):
-        factor = full // disp.shape[-1]
-        depth = model.disp_to_depth(_upsample(disp, factor, mode))
-        masks = _upsample(out["masks"][s], factor, mode) if use_masks else None
-        errs, weighted = [], []
-        for k in range(len(src_idx)):
-            e = photometric_error(warp(src[:, k], depth, T[:, k]), tgt, mode, weights.ssim)
-            errs.append(e)
-            weighted.append(e * _source_mask(masks, k, mode) if use_masks else e)
-        loss_map = reduce(torch.stack(weighted))
-        if static is not None:
-            loss_map = loss_map * (reduce(torch.stack(errs)) < static).to(loss_map.dtype).detach()
+        factor = tgt.shape[-1] // disp.shape[-1]
+        tgt_s = _downsample(tgt, factor, mode)
+        src_s = _downsample(src.flatten(0, 1), factor, mode)  # [B*n_src, ...], batched warp
+        depth = model.disp_to_depth(disp).repeat_interleave(n_src, 0)
+        warped = warp(src_s, depth, T.flatten(0, 1))
+        tgt_rep = tgt_s.repeat_interleave(n_src, 0)
+        errs = photometric_error(warped, tgt_rep, mode, weights.ssim)
+        errs = errs.reshape(b, n_src, *errs.shape[1:]).transpose(0, 1)  # [n_src, B, ...]
+        if use_masks:
+            masks = out["masks"][s]  # [B, 6, n_src, h, w] or [B, n_src, H, W]
+            masks = masks.permute(2, 0, 1, 3, 4)[:, :, :, None] if mode == "cube" else masks.transpose(0, 1)[:, :, None]
+            loss_map = reduce(errs * masks)
+        else:
+            loss_map = reduce(errs)
+        if weights.automask:
+            ident = photometric_error(src_s, tgt_rep, mode, weights.ssim)
+            ident = ident.reshape(b, n_src, *ident.shape[1:]).transpose(0, 1)
+            loss_map = loss_map * (reduce(errs) < reduce(ident)).to(loss_map.dtype).detach()
         rec.append(loss_map.mean())
     zero = rgb.new_zeros(())
     parts = {

@@ -11,6 +11,7 @@ is nearest for features and pad-interpolate-crop bilinear for disparities and ma
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import torch
@@ -50,11 +51,11 @@ def make_pad(mode: Mode, pad: int) -> nn.Module:
     raise ValueError(f"unknown mode {mode!r}")
 
 
-def conv(mode: Mode, cin: int, cout: int, k: int, stride: int = 1, act: bool = True) -> nn.Sequential:
-    """Pad(k // 2) -> Conv2d(k, stride, padding=0) [-> ReLU]."""
+def conv(mode: Mode, cin: int, cout: int, k: int, stride: int = 1, act: str | None = "relu") -> nn.Sequential:
+    """Pad(k // 2) -> Conv2d(k, stride, padding=0) [-> ReLU or ELU]."""
     layers: list[nn.Module] = [make_pad(mode, k // 2), nn.Conv2d(cin, cout, k, stride, padding=0)]
-    if act:
-        layers.append(nn.ReLU(inplace=True))
+    if act is not None:
+        layers.append({"relu": nn.ReLU, "elu": nn.ELU}[act](inplace=True))
     return nn.Sequential(*layers)
 
 
@@ -85,6 +86,11 @@ def _channels(base: list[int], width_mult: float, levels: int) -> list[int]:
 class DispNet(nn.Module):
     """SfMLearner's DispNetS: encoder-decoder with skips, sigmoid disparity at 4 scales.
 
+    Two changes from SfMLearner, both for stable training from scratch: ELU instead of
+    ReLU (as monodepth), so decoder units cannot die when an early, consistent gradient
+    pushes the whole disparity map one way; and ``init_disp`` sets the output biases so
+    the untrained network predicts that disparity everywhere (see DepthPoseModel).
+
     Args:
         mode: ``"cube"`` or ``"equi"``.
         width_mult: channel multiplier (1.0 = SfMLearner's 32..512 channels).
@@ -96,26 +102,28 @@ class DispNet(nn.Module):
 
     KERNELS = (7, 5, 3, 3, 3, 3, 3)
 
-    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7):
+    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7, init_disp: float = 0.5):
         super().__init__()
         if not N_SCALES <= levels <= 7:
             raise ValueError(f"levels must be in [{N_SCALES}, 7], got {levels}")
         self.mode, self.levels = mode, levels
+        a = "elu"
         enc = _channels([32, 64, 128, 256, 512, 512, 512], width_mult, levels)
         dec = _channels([16, 32, 64, 128, 256, 512, 512], width_mult, levels)
         self.encoder = nn.ModuleList()
         cin = 3
         for k, c in zip(self.KERNELS, enc, strict=False):
-            self.encoder.append(nn.Sequential(conv(mode, cin, c, k, 2), conv(mode, c, c, k)))
+            self.encoder.append(nn.Sequential(conv(mode, cin, c, k, 2, a), conv(mode, c, c, k, 1, a)))
             cin = c
         self.upconv, self.iconv, self.disp = nn.ModuleList(), nn.ModuleList(), nn.ModuleDict()
         for lvl in reversed(range(levels)):  # decoder stage lvl outputs resolution 1 / 2**lvl
-            self.upconv.append(conv(mode, cin, dec[lvl], 3))
+            self.upconv.append(conv(mode, cin, dec[lvl], 3, 1, a))
             skip = enc[lvl - 1] if lvl > 0 else 0
             extra = 1 if lvl < N_SCALES - 1 else 0  # upsampled coarser disparity (SfMLearner)
-            self.iconv.append(conv(mode, dec[lvl] + skip + extra, dec[lvl], 3))
+            self.iconv.append(conv(mode, dec[lvl] + skip + extra, dec[lvl], 3, 1, a))
             if lvl < N_SCALES:
-                self.disp[str(lvl)] = conv(mode, dec[lvl], 1, 3, act=False)
+                self.disp[str(lvl)] = head = conv(mode, dec[lvl], 1, 3, act=None)
+                nn.init.constant_(head[1].bias, math.log(init_disp / (1 - init_disp)))
             cin = dec[lvl]
         self.up = Upsample(mode)
 
@@ -179,7 +187,7 @@ class PoseNet(nn.Module):
         for lvl in reversed(range(self.mask_from + 1)):
             self.mask_up.append(conv(mode, cin, dec[lvl], 3))
             if lvl < N_SCALES:
-                self.mask_pred[str(lvl)] = conv(mode, dec[lvl], n_src, 3, act=False)
+                self.mask_pred[str(lvl)] = conv(mode, dec[lvl], n_src, 3, act=None)
             cin = dec[lvl]
 
     def forward(self, tgt: Tensor, src: Tensor) -> tuple[Tensor, list[Tensor]]:
@@ -232,14 +240,18 @@ class DepthPoseModel(nn.Module):
     Args:
         mode: ``"cube"`` (inputs [B, ..., 6, 3, w, w]) or ``"equi"`` ([B, ..., 3, H, W]).
         n_src, width_mult, levels, single_pose: see :class:`PoseNet`.
-        min_depth, max_depth: metres; depth = 1 / (a * disp + b) spans this range.
+        min_depth, max_depth: metres; depth = 1 / (a * disp + b) spans this range, and the
+            untrained DispNet predicts their geometric mean (1.4 m for 0.1-20 m), not the
+            0.2 m that sigmoid(0) would give.
     """
 
     def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0):
         super().__init__()
         self.mode, self.n_src = mode, n_src
         self.min_depth, self.max_depth = min_depth, max_depth
-        self.dispnet = DispNet(mode, width_mult, levels)
+        lo, hi = 1 / max_depth, 1 / min_depth
+        init_disp = (1 / math.sqrt(min_depth * max_depth) - lo) / (hi - lo)
+        self.dispnet = DispNet(mode, width_mult, levels, init_disp)
         self.posenet = PoseNet(mode, n_src, width_mult, levels, single_pose)
 
     def disp_to_depth(self, disp: Tensor) -> Tensor:

@@ -85,10 +85,10 @@ def prepare_rgb(rgb: Tensor, cfg: TrainConfig) -> Tensor:
     Returns:
         cube mode [N, 6, 3, h/2, h/2]; equi mode [N, 3, h, 2h].
     """
-    h = cfg.height
-    if rgb.shape[-2] != h:
-        rgb = F.interpolate(rgb, size=(h, 2 * h), mode="area" if rgb.shape[-2] > h else "bilinear", align_corners=None if rgb.shape[-2] > h else False)
-    return equi_to_cube(rgb, h // 2) if cfg.mode == "cube" else rgb
+    from panosuncg.data import resize_image  # the training data's resize, so inputs match
+
+    rgb = resize_image(rgb, cfg.height)
+    return equi_to_cube(rgb) if cfg.mode == "cube" else rgb
 
 
 @torch.no_grad()

@@ -146,22 +146,23 @@ def _pose_noise(seed: int):
 
 
 def write_synthetic_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | None = None, frames: int = 8, height: int = 32, seed: int = 0, fps: float = 5.0) -> Path:
-    """Write box rooms in the SPEC section 5 layout (rgb, depth, poses, manifest subset).
+    """Write box rooms as a built dataset (SPEC section 5: rgb, depth, poses, schema-1 manifest).
 
     Args:
         n_scenes: rooms per split, default ``{"train": 2, "val": 1, "test": 1}``.
     Returns:
-        The dataset root. ``dataset.json`` holds ``splits`` (scene ids per split) and
-        ``trajectories`` (``"scene/traj": {"frames", "height", "width"}``).
+        The dataset root, readable by :class:`panosuncg.data.PanoSequenceDataset` and the scorer.
     """
-    from panosuncg.fileio import write_depth_exr, write_json, write_png
+    from panosuncg.fileio import sha256_file, write_depth_exr, write_json, write_png
+    from panosuncg.render.manifest import make_manifest
 
     root = Path(root)
     n_scenes = n_scenes or {"train": 2, "val": 1, "test": 1}
     splits: dict[str, list[str]] = {}
+    scenes: dict[str, dict] = {}
     trajs: dict[str, dict] = {}
-    for split, n in n_scenes.items():
-        ds = SyntheticRoomDataset(n, frames, 1, height, "equirect", seed, split)
+    for split in SPLITS:
+        ds = SyntheticRoomDataset(n_scenes.get(split, 0), frames, 1, height, "equirect", seed, split)
         splits[split] = ds.scenes
         for scene, room in zip(ds.scenes, ds.rooms, strict=True):
             tdir = root / scene / "traj_00"
@@ -169,10 +170,17 @@ def write_synthetic_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | 
                 rgb, depth = render_frame(room, f, "equi", height)
                 write_png(tdir / "rgb" / f"{f:06d}.png", np.round(rgb.permute(1, 2, 0).numpy() * 255).astype(np.uint8))
                 write_depth_exr(tdir / "depth" / f"{f:06d}.exr", depth[0].numpy())
-            write_tum(tdir / "poses.txt", np.arange(frames) / fps, room.T_wc)
-            write_json(tdir / "trajectory.json", {"fps": fps})
-            trajs[f"{scene}/traj_00"] = {"frames": frames, "height": height, "width": 2 * height}
+            stamps = np.arange(frames) / fps
+            write_tum(tdir / "poses.txt", stamps, room.T_wc)
+            noisy = room.T_wc @ np.stack([_pose_noise(0)(torch.tensor([float(f)])).numpy()[0] for f in range(frames)])
+            write_tum(tdir / "poses_noisy.txt", stamps, noisy)
+            write_json(tdir / "trajectory.json", {"fps": fps, "source": "panosuncg.models.synthetic"})
+            scenes[scene] = {"seed": seed, "split": split, "trajectories": ["traj_00"]}
+            trajs[f"{scene}/traj_00"] = {"frames": frames, "height": height, "width": 2 * height, "camera": "equirect"}
         (root / "splits").mkdir(parents=True, exist_ok=True)
         (root / "splits" / f"{split}.txt").write_text("".join(s + "\n" for s in ds.scenes))
-    write_json(root / "dataset.json", {"generator": "panosuncg.models.synthetic", "splits": splits, "trajectories": trajs})
+    files = {p.relative_to(root).as_posix(): sha256_file(p) for p in sorted(root.rglob("*")) if p.is_file() and p.name != "dataset.json"}
+    config = {"generator": "panosuncg.models.synthetic", "frames": frames, "height": height, "seed": seed}
+    manifest = make_manifest(config, {}, [{"id": 0, "name": "unknown"}], splits, scenes, trajs, ["rgb", "depth"], files)
+    write_json(root / "dataset.json", manifest)
     return root

@@ -1,0 +1,77 @@
+"""The paper's Tables 1 and 2 on our data: every variant trained the same way, then scored.
+
+For each variant: train (resumable; same data, budget and seed for all), predict the
+test split, score it with the benchmark harness; plus the trivial reference (constant
+depth, median-scaled, zero motion). Prints a Markdown leaderboard for bench/RESULTS.md.
+
+    .venv/bin/python bench/bench_variants.py --dataset /work/data/small --out runs/table \\
+        --max-steps 1500 --set height=64 --set levels=4 --set width_mult=0.25
+
+Re-running continues unfinished runs (``--resume``) and re-scores finished ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import tomllib
+from pathlib import Path
+
+from panosuncg.bench import leaderboard_markdown, score
+from panosuncg.bench.reference import write_constant_submission
+from panosuncg.models.options import VARIANTS, load_config
+from panosuncg.models.predict import predict_dataset
+from panosuncg.models.trainer import CHECKPOINT, Trainer
+
+
+def parse_sets(items: list[str]) -> dict:
+    """``["height=64", "ssim=true"]`` -> ``{"height": 64, "ssim": True}`` (values parsed as TOML)."""
+    return tomllib.loads("\n".join(items)) if items else {}
+
+
+def run_variant(name: str, args: argparse.Namespace, overrides: dict) -> Path:
+    """Train (or continue) one variant; returns its run directory."""
+    base, _, tag = name.partition("+")  # "full+ssim" = the full config with the extra switched on
+    extras = {k: True for k in tag.split("+") if k} if tag else {}
+    cfg = load_config(base, dataset=args.dataset, max_steps=args.max_steps, **{**overrides, **extras})
+    run = args.out / name
+    trainer = Trainer(cfg, run, resume=(run / CHECKPOINT).exists())
+    if trainer.state["step"] < cfg.max_steps:
+        summary = trainer.train(max_minutes=args.max_minutes, progress=not args.quiet)
+        print(f"{name}: step {summary['step']}, loss {summary['loss']:.4f}, {summary['elapsed_s'] / 60:.1f} min", flush=True)
+    return run
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--dataset", required=True)
+    ap.add_argument("--out", type=Path, default=Path("runs/table"))
+    ap.add_argument("--variants", nargs="+", default=list(VARIANTS), help=f"from {VARIANTS}; 'full+ssim' etc. add extras")
+    ap.add_argument("--max-steps", type=int, default=1500)
+    ap.add_argument("--max-minutes", type=float, default=None, help="per variant and invocation")
+    ap.add_argument("--set", dest="sets", action="append", default=[], help="config override KEY=TOML_VALUE (all variants)")
+    ap.add_argument("--split", default="test")
+    ap.add_argument("--quiet", action="store_true")
+    args = ap.parse_args()
+    overrides = parse_sets(args.sets)
+    reports = []
+    ref = args.out / "submissions" / "constant"
+    if ref.exists():
+        shutil.rmtree(ref)
+    write_constant_submission(args.dataset, ref, split=args.split)
+    reports.append(score(ref, args.dataset, split=args.split))
+    for name in args.variants:
+        run = run_variant(name, args, overrides)
+        sub = args.out / "submissions" / name
+        if sub.exists():
+            shutil.rmtree(sub)
+        predict_dataset(args.dataset, sub, run, split=args.split, progress=False)
+        report = score(sub, args.dataset, split=args.split)
+        report.method = name
+        report.to_json(run / f"score_{args.split}.json")
+        reports.append(report)
+    print(leaderboard_markdown(reports, metric="abs_rel"))
+
+
+if __name__ == "__main__":
+    main()
