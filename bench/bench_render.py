@@ -74,6 +74,31 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: 
     return res
 
 
+def denoise_quality(preset: str, height: int, spps: list[int], ref_spp: int = 512) -> list[dict]:
+    """8-bit sRGB error (MAE, RMSE) against a ``ref_spp`` render, with and without OIDN."""
+    from panosuncg import scenes
+    from panosuncg.fileio import linear_to_srgb8
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    scene = scenes.generate_scene(0, scenes.load_preset(preset))
+    d = scenes.to_mitsuba(scene)
+    labels = scenes.shape_labels(d)
+    T = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[1]
+
+    def rgb(spp: int, denoise: bool, quality: str = "fast") -> np.ndarray:
+        s = RenderSettings(height=height, spp=spp, denoise=denoise, denoise_quality=quality, modalities=("rgb",))
+        return linear_to_srgb8(FrameRenderer(d, labels, s).rgb(T, 5)).astype(float)
+
+    ref = rgb(ref_spp, False)
+    rows = []
+    for spp in spps:
+        for denoise, quality in ((False, "-"), (True, "fast"), (True, "high")):
+            e = rgb(spp, denoise, quality if denoise else "fast") - ref
+            rows.append({"spp": spp, "oidn": quality, "mae": float(np.abs(e).mean()), "rmse": float(np.sqrt((e**2).mean()))})
+    return rows
+
+
 def dask_scaling(tmp: Path) -> dict:
     """Frames/s of the same small build with 1 worker x 2 threads and 2 workers x 1 thread."""
     from panosuncg.render.build import build
@@ -100,17 +125,22 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=512)
     ap.add_argument("--spp", type=int, default=None, help="default: RenderSettings().spp")
     ap.add_argument("--max-depth", type=int, default=None)
-    ap.add_argument("--quality", default=None, help="OIDN quality (default: RenderSettings)")
+    ap.add_argument("--oidn", default=None, help="OIDN quality (default: RenderSettings)")
     ap.add_argument("--frames", type=int, default=8)
     ap.add_argument("--dask", action="store_true", help="also measure Dask scaling 1 -> 2 workers")
+    ap.add_argument("--quality", action="store_true",
+                    help="only the denoising table: 8-bit error vs a 512-spp render at --height, spp 2/4/8/16")
     ap.add_argument("--json", default=None, help="write results here")
     args = ap.parse_args()
 
     from panosuncg.render.config import load_build_config
     from panosuncg.render.renderer import RenderSettings
 
+    if args.quality:
+        print(json.dumps(denoise_quality(args.preset, args.height, [2, 4, 8, 16]), indent=2))
+        return
     dflt = RenderSettings()
-    spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.quality or dflt.denoise_quality
+    spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.oidn or dflt.denoise_quality
     res = {"machine": {"cores": os.cpu_count(), "loadavg_before": os.getloadavg()},
            "settings": {"preset": args.preset, "height": args.height, "spp": spp, "max_depth": depth, "oidn": quality}}
     res["frame"] = frame_benchmark(args.preset, args.height, spp, depth, args.frames, quality)
