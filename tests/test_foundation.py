@@ -87,3 +87,13 @@ def test_truncated_exr_is_one_clear_error(tmp_path):
     p.write_bytes(p.read_bytes()[:100])
     with pytest.raises(PanosuncgError, match="unreadable EXR"):
         fileio.read_depth_exr(p)
+
+
+def test_atomic_write_gives_normal_permissions(tmp_path):
+    import os
+
+    fileio.write_text(tmp_path / "x.txt", "hi")
+    mode = os.stat(tmp_path / "x.txt").st_mode & 0o777
+    umask = os.umask(0)
+    os.umask(umask)
+    assert mode == 0o666 & ~umask

@@ -20,7 +20,9 @@ import click
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Report JSON to write.")
 @click.option("--md", type=click.Path(path_type=Path), default=None, help="Markdown report (default: OUT with .md).")
 @click.option("--csv", "csv_path", type=click.Path(path_type=Path), default=None, help="CSV report (default: OUT with .csv).")
-def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers, out, md, csv_path) -> None:
+@click.option("--html", "html_path", type=click.Path(path_type=Path), default=None,
+              help="Also write a one-file HTML page: the tables plus error images of the worst frames.")
+def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers, out, md, csv_path, html_path) -> None:
     """Validate SUBMISSION (directory or .zip) and score it against the dataset at --gt."""
     from panosuncg.bench import score as run_score
 
@@ -29,6 +31,11 @@ def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers
     report.write(out, md, csv_path)
     click.echo(report.to_markdown(breakdown=False))
     click.echo(f"wrote {out}, {md or out.with_suffix('.md')}, {csv_path or out.with_suffix('.csv')}", err=True)
+    if html_path is not None:
+        from panosuncg.bench.html import write_html
+
+        write_html(report, html_path, submission, gt)
+        click.echo(f"wrote {html_path}", err=True)
 
 
 @click.command("leaderboard")
