@@ -17,6 +17,8 @@ import shutil
 import tomllib
 from pathlib import Path
 
+import torch
+
 from panosuncg.bench import leaderboard_markdown, score
 from panosuncg.bench.reference import write_constant_submission
 from panosuncg.models.options import VARIANTS, load_config
@@ -51,14 +53,16 @@ def main() -> None:
     ap.add_argument("--max-minutes", type=float, default=None, help="per variant and invocation")
     ap.add_argument("--set", dest="sets", action="append", default=[], help="config override KEY=TOML_VALUE (all variants)")
     ap.add_argument("--split", default="test")
+    ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
     overrides = parse_sets(args.sets)
     reports = []
     ref = args.out / "submissions" / "constant"
-    if ref.exists():
-        shutil.rmtree(ref)
-    write_constant_submission(args.dataset, ref, split=args.split)
+    if not (ref / "meta.json").exists():  # reused, so parallel invocations can share one --out
+        write_constant_submission(args.dataset, ref, split=args.split)
     reports.append(score(ref, args.dataset, split=args.split))
     for name in args.variants:
         run = run_variant(name, args, overrides)

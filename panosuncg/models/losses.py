@@ -12,6 +12,13 @@ L_all = L_rec + lambda_pose L_pose + lambda_sm L_sm + lambda_exp L_exp, where
 - L_sm = mean over scales of |second derivatives| of the mean-normalised disparity,
   weighted 1/2**s; derivatives are taken on padded maps, so they continue across faces.
 
+Self-supervised training fixes the unobservable global scale (``depth_norm``, on by
+default): the warp uses each target's depth divided by its mean, as in Wang et al.
+(CVPR 2018, "direct methods"), so predicted translations come out in units of the mean
+depth. Without it the scale random-walks (depth and translation shrinking together)
+until the sigmoid saturates and DispNet outputs one flat map. With ground-truth poses
+the depth is used as predicted (metric).
+
 Extras (off by default): ``ssim`` uses 0.85 (1 - SSIM)/2 + 0.15 L1 as the per-pixel error,
 ``min_reproj`` takes the per-pixel minimum over sources instead of the mean, and
 ``automask`` ignores pixels where the un-warped source already matches the target better
@@ -40,6 +47,7 @@ class LossWeights:
     ssim: bool = False
     min_reproj: bool = False
     automask: bool = False
+    depth_norm: bool = True
 
 
 def _flat(x: Tensor, mode: Mode) -> Tensor:
@@ -148,7 +156,10 @@ def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pos
         factor = tgt.shape[-1] // disp.shape[-1]
         tgt_s = _downsample(tgt, factor, mode)
         src_s = _downsample(src.flatten(0, 1), factor, mode)  # [B*n_src, ...], batched warp
-        depth = model.disp_to_depth(disp).repeat_interleave(n_src, 0)
+        depth = model.disp_to_depth(disp)
+        if weights.depth_norm and pose_override is None:
+            depth = depth / depth.mean(tuple(range(1, depth.dim())), keepdim=True)
+        depth = depth.repeat_interleave(n_src, 0)
         warped = warp(src_s, depth, T.flatten(0, 1))
         tgt_rep = tgt_s.repeat_interleave(n_src, 0)
         errs = photometric_error(warped, tgt_rep, mode, weights.ssim)

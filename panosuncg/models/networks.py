@@ -21,6 +21,7 @@ from torch import Tensor, nn
 from panosuncg.geometry import CubePad, face_rotations, pose_vec_to_matrix
 
 Mode = Literal["cube", "equi"]
+POSE_SCALE = 0.01  # PoseNet output scaling (SfMLearner)
 N_SCALES = 4  # disparity / explainability outputs at 1, 1/2, 1/4, 1/8 resolution
 
 
@@ -200,7 +201,7 @@ class PoseNet(nn.Module):
         if self.single_pose:
             n, c, hh, ww = h.shape
             h = h.reshape(n // 6, 6 * c, hh, ww)
-        pose = 0.01 * self.pose_pred(h).mean((2, 3)).reshape(-1, self.n_src, 6)
+        pose = POSE_SCALE * self.pose_pred(h).mean((2, 3)).reshape(-1, self.n_src, 6)
         masks: dict[int, Tensor] = {}
         m = feats[self.mask_from]
         for i, lvl in enumerate(reversed(range(self.mask_from + 1))):

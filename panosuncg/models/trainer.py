@@ -58,7 +58,7 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
 
 
 def loss_weights(cfg: TrainConfig) -> LossWeights:
-    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask)
+    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask, cfg.depth_norm)
 
 
 def make_dataset(cfg: TrainConfig, split: str = "train") -> Dataset:
@@ -70,7 +70,7 @@ def make_dataset(cfg: TrainConfig, split: str = "train") -> Dataset:
         return SyntheticRoomDataset(cfg.synthetic_scenes, 12, cfg.snippet, cfg.height, mode, cfg.seed, split)
     from panosuncg.data import PanoSequenceDataset
 
-    ds = PanoSequenceDataset(cfg.dataset, split=split, snippet=cfg.snippet, stride=1, height=cfg.height, mode=mode, cache=cfg.cache)
+    ds = PanoSequenceDataset(cfg.dataset, split=split, snippet=cfg.snippet, stride=cfg.stride, height=cfg.height, mode=mode, cache=cfg.cache)
     if len(ds) == 0:
         raise PanosuncgError(f"no {split} snippets of length {cfg.snippet}", cfg.dataset)
     return ds
