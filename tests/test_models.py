@@ -159,3 +159,19 @@ def test_depth_range_and_pose_shapes():
     out = model.pose(torch.rand(1, 6, 3, 16, 16), torch.rand(1, 2, 6, 3, 16, 16))
     assert out["pose"].shape == (1, 2, 4, 4) and out["face_pose_vec"].shape == (1, 6, 2, 6)
     assert torch.allclose(out["pose_vec"], out["face_pose_vec"].mean(1))
+
+
+def test_depth_norm_makes_self_supervised_loss_scale_free():
+    ds = SyntheticRoomDataset(n_scenes=1, frames=3, height=32, mode="cube", seed=1)
+    item = ds[0]
+    model = OracleModel("cube", 2, 0.25, 4)
+    with torch.no_grad():
+        model.posenet.pose_pred.bias[:3] = 10.0  # a predicted translation of ~0.1 per face
+    rec = {}
+    for norm in (True, False):
+        for scale in (1.0, 3.0):
+            model.set_depth(item["depth"][None] * scale)
+            with torch.no_grad():
+                rec[norm, scale] = float(compute_losses(model, item["rgb"][None], LossWeights(exp=0.0, depth_norm=norm))["rec"])
+    assert rec[True, 1.0] == pytest.approx(rec[True, 3.0], rel=1e-4)
+    assert rec[False, 1.0] != pytest.approx(rec[False, 3.0], rel=1e-3)
