@@ -446,3 +446,12 @@ def test_generated_apartment_trajectories_are_clear_and_cross_doors(tmp_path):
         assert brute_clearance(mesh, tr.positions).min() >= 0.35
         assert not segments_hit(mesh, tr.positions).any()
     assert sum(tr.meta["planner"]["crosses_door"] for tr in trajs) >= 1
+
+
+def test_short_frame_target_lowers_the_default_min_frames():
+    from panosuncg.trajectories import TrajectoryConfig
+
+    assert TrajectoryConfig(frames=6).min_frames == 6
+    assert TrajectoryConfig(frames=45).min_frames == 10
+    with pytest.raises(ValueError, match="min_frames"):
+        TrajectoryConfig(frames=6, min_frames=8)

@@ -82,6 +82,14 @@ class TrajectoryConfig(BaseModel):
             raise ValueError("min_frames must not exceed frames")
         return self
 
+    @model_validator(mode="before")
+    @classmethod
+    def _short_targets(cls, data):
+        """An unset ``min_frames`` never exceeds ``frames`` (``--frames 6`` just works)."""
+        if isinstance(data, dict) and "min_frames" not in data and isinstance(data.get("frames"), int):
+            data = {**data, "min_frames": min(10, max(2, data["frames"]))}
+        return data
+
     @property
     def step(self) -> float:
         """Distance between consecutive frames (m)."""
