@@ -13,6 +13,7 @@ Re-running continues unfinished runs (``--resume``) and re-scores finished ones.
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 import tomllib
 from pathlib import Path
@@ -31,10 +32,15 @@ def parse_sets(items: list[str]) -> dict:
     return tomllib.loads("\n".join(items)) if items else {}
 
 
+def parse_name(name: str) -> tuple[str, dict]:
+    """``"full+min_reproj-ssim"`` -> ``("full", {"min_reproj": True, "ssim": False})``."""
+    parts = re.split(r"([+-])", name)
+    return parts[0], {key: sign == "+" for sign, key in zip(parts[1::2], parts[2::2], strict=True)}
+
+
 def run_variant(name: str, args: argparse.Namespace, overrides: dict) -> Path:
     """Train (or continue) one variant; returns its run directory."""
-    base, _, tag = name.partition("+")  # "full+ssim" = the full config with the extra switched on
-    extras = {k: True for k in tag.split("+") if k} if tag else {}
+    base, extras = parse_name(name)
     cfg = load_config(base, dataset=args.dataset, max_steps=args.max_steps, **{**overrides, **extras})
     run = args.out / name
     trainer = Trainer(cfg, run, resume=(run / CHECKPOINT).exists())
@@ -48,7 +54,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dataset", required=True)
     ap.add_argument("--out", type=Path, default=Path("runs/table"))
-    ap.add_argument("--variants", nargs="+", default=list(VARIANTS), help=f"from {VARIANTS}; 'full+ssim' etc. add extras")
+    ap.add_argument("--variants", nargs="+", default=list(VARIANTS), help=f"from {VARIANTS}; 'full+automask', 'full-ssim' switch a boolean option on / off")
     ap.add_argument("--max-steps", type=int, default=1500)
     ap.add_argument("--max-minutes", type=float, default=None, help="per variant and invocation")
     ap.add_argument("--set", dest="sets", action="append", default=[], help="config override KEY=TOML_VALUE (all variants)")

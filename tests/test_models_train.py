@@ -141,3 +141,14 @@ def test_cli_train_and_predict_zip(tiny_dataset, tmp_path):
 
     names = zipfile.ZipFile(tmp_path / "sub.zip").namelist()
     assert "meta.json" in names and sum(n.endswith(".npy") for n in names) == 10 and sum(n.endswith("poses.txt") for n in names) == 2
+
+
+@pytest.mark.parametrize("variant,frozen", [("full", True), ("pose_gt", False)])
+def test_pose_warmup_freezes_dispnet_only_where_poses_drive_the_warp(tmp_path, variant, frozen):
+    tr = Trainer(tiny(variant=variant, max_steps=3, pose_warmup_steps=3), tmp_path / variant)
+    before = {k: v.clone() for k, v in tr.model.state_dict().items()}
+    tr.train(progress=False)
+    after = tr.model.state_dict()
+    changed = {k for k in before if not torch.equal(before[k], after[k])}
+    assert any(k.startswith("posenet.") for k in changed)
+    assert any(k.startswith("dispnet.") for k in changed) != frozen

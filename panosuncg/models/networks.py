@@ -240,20 +240,21 @@ class DepthPoseModel(nn.Module):
 
     Args:
         mode: ``"cube"`` (inputs [B, ..., 6, 3, w, w]) or ``"equi"`` ([B, ..., 3, H, W]).
-        n_src, width_mult, levels, single_pose: see :class:`PoseNet`.
+        n_src, width_mult, levels, single_pose: see :class:`PoseNet` (``width_mult`` is
+            DispNet's; ``pose_width_mult``, default the same, is PoseNet's).
         min_depth, max_depth: metres; depth = 1 / (a * disp + b) spans this range, and the
             untrained DispNet predicts their geometric mean (1.4 m for 0.1-20 m), not the
             0.2 m that sigmoid(0) would give.
     """
 
-    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0):
+    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0, pose_width_mult: float | None = None):
         super().__init__()
         self.mode, self.n_src = mode, n_src
         self.min_depth, self.max_depth = min_depth, max_depth
         lo, hi = 1 / max_depth, 1 / min_depth
         init_disp = (1 / math.sqrt(min_depth * max_depth) - lo) / (hi - lo)
         self.dispnet = DispNet(mode, width_mult, levels, init_disp)
-        self.posenet = PoseNet(mode, n_src, width_mult, levels, single_pose)
+        self.posenet = PoseNet(mode, n_src, width_mult if pose_width_mult is None else pose_width_mult, levels, single_pose)
 
     def disp_to_depth(self, disp: Tensor) -> Tensor:
         """Sigmoid disparity -> range depth in metres, in [min_depth, max_depth]."""

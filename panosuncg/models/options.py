@@ -57,7 +57,10 @@ class TrainConfig(BaseModel):
     height: int = Field(128, ge=16, description="network input equirect height H; cube faces are H/2")
     snippet: int = Field(3, ge=2, description="frames per training snippet (odd); target in the middle")
     stride: int = Field(1, ge=1, description="frame step between snippet frames (larger = more parallax)")
-    width_mult: float = Field(0.5, gt=0, le=2, description="channel multiplier (1 = SfMLearner's widths)")
+    width_mult: float = Field(0.5, gt=0, le=2, description="DispNet channel multiplier (1 = SfMLearner's widths)")
+    pose_width_mult: float | None = Field(
+        None, gt=0, le=2, description="PoseNet channel multiplier (None: width_mult); narrow PoseNets learn motion far slower"
+    )
     levels: int = Field(5, ge=4, le=7, description="stride-2 stages; faces must be divisible by 2**levels")
     batch_size: int = Field(4, ge=1)
     lr: float = Field(6e-4, gt=0)
@@ -71,6 +74,9 @@ class TrainConfig(BaseModel):
     ssim: bool = Field(False, description="extra: 0.85 SSIM + 0.15 L1 photometric error")
     min_reproj: bool = Field(False, description="extra: per-pixel minimum over sources")
     automask: bool = Field(False, description="extra: ignore pixels that the un-warped source explains")
+    pose_warmup_steps: int = Field(
+        0, ge=0, description="train only PoseNet for this many steps (DispNet frozen at its flat initial map)"
+    )
     depth_norm: bool = Field(True, description="warp with mean-normalised depth when poses are predicted (fixes the scale)")
     seed: int = 0
     num_workers: int = Field(0, ge=0)

@@ -6,6 +6,11 @@ end), ``train_log.csv``, ``tb/`` (TensorBoard) and, at the end of every invocati
 exported weights ``model.safetensors`` with their config ``model.toml``. The data order
 is a function of (seed, epoch) only, so a resumed run continues exactly where it stopped.
 
+Pose warm-up (``pose_warmup_steps``, not in the paper): for the first steps only PoseNet
+is updated, against DispNet's flat initial depth. Until PoseNet predicts some
+translation, the photometric loss carries no depth structure, and Adam lets the
+smoothness term flatten DispNet for good within ~100 steps (measured on `small`).
+
 Incremental training (the paper's section 5.1): training starts on the first
 ``start_batches * batch_size`` items of a seeded permutation; after each pass over the
 current subset, if the pass's mean loss is below gamma (or the stage has lasted
@@ -21,6 +26,7 @@ import time
 from pathlib import Path
 
 import torch
+from pydantic import ValidationError
 from torch.utils.data import DataLoader, Dataset, Subset
 
 from panosuncg.errors import PanosuncgError
@@ -54,6 +60,7 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
         single_pose=cfg.variant == "single_pose",
         min_depth=cfg.min_depth,
         max_depth=cfg.max_depth,
+        pose_width_mult=cfg.pose_width_mult,
     )
 
 
@@ -102,6 +109,8 @@ class Trainer:
         self.model = build_model(cfg).to(self.device)
         self.optim = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, betas=cfg.betas)
         self.weights = loss_weights(cfg)
+        # the pose warm-up matters only where PoseNet's poses drive the warp
+        self.warmup = 0 if cfg.variant in ("pose_gt", "noisy_pose_gt") else cfg.pose_warmup_steps
         self.data = make_dataset(cfg)
         n = len(self.data)
         self.order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed)).tolist()
@@ -137,7 +146,11 @@ class Trainer:
 
     def _load(self, path: Path) -> None:
         blob = torch.load(path, map_location=self.device, weights_only=True)
-        old = {k: v for k, v in blob["config"].items() if k not in RESUMABLE}
+        try:  # re-validated, so keys added to TrainConfig since the checkpoint take their defaults
+            stored = TrainConfig(**blob["config"]).model_dump(mode="json")
+        except ValidationError:
+            stored = blob["config"]
+        old = {k: v for k, v in stored.items() if k not in RESUMABLE}
         new = {k: v for k, v in self.cfg.model_dump(mode="json").items() if k not in RESUMABLE}
         changed = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
         if changed:
@@ -221,6 +234,9 @@ class Trainer:
                         raise PanosuncgError(f"loss became {float(loss)} at step {st['step'] + 1}", self.out)
                     self.optim.zero_grad(set_to_none=True)
                     loss.backward()
+                    if st["step"] < self.warmup:  # Adam skips parameters without gradients
+                        for p in self.model.dispnet.parameters():
+                            p.grad = None
                     self.optim.step()
                     st["step"] += 1
                     st["batch_in_epoch"] += 1
