@@ -418,3 +418,12 @@ def test_synthetic_poses_are_smooth():
     T = synthetic_poses(10, 0)
     step = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)
     assert np.all((step > 0.04) & (step < 0.06))
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 1000, 1001])
+def test_median_matches_numpy_for_positive_and_signed_arrays(n):
+    from panosuncg.bench.metrics import _median
+
+    rng = np.random.default_rng(n)
+    for x in (rng.lognormal(size=n).astype(np.float32), rng.standard_normal(n).astype(np.float32), rng.integers(1, 4, n).astype(np.float32)):
+        assert _median(x.copy()) == pytest.approx(float(np.median(x)), rel=1e-7)

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -78,25 +80,28 @@ def image_metrics(
         median(g) / median(p) over the valid pixels.
     """
     h, w = gt.shape
-    valid = (gt > min_depth) & (gt <= max_depth)
+    ws = _WORKSPACE.get(h, w)
+    valid = np.greater(gt, min_depth, out=ws.valid)
+    valid &= gt <= max_depth
     n_row = np.count_nonzero(valid, axis=1)
     n = int(n_row.sum())
     if n == 0:
         return np.full(len(NAMES), np.nan), math.nan
     ratio = _median(gt[valid]) / _median(pred[valid])
-    p = pred * np.float32(ratio) if align == "median" else pred.astype(np.float32, copy=True)
+    p, g, invalid = ws.p, ws.g, np.logical_not(valid, out=ws.hit)
+    np.multiply(pred, np.float32(ratio if align == "median" else 1.0), out=p)
     np.clip(p, np.float32(min_depth), np.float32(max_depth), out=p)
-    one = np.float32(1.0)
-    p = np.where(valid, p, one)
-    g = np.where(valid, gt, one)
+    np.copyto(p, np.float32(1.0), where=invalid)
+    np.copyto(g, gt)
+    np.copyto(g, np.float32(1.0), where=invalid)
 
-    terms = np.empty((6, h, w), np.float32)  # |e|/g, e^2/g, e^2, d^2, d, |d|
+    terms = ws.terms  # |e|/g, e^2/g, e^2, d^2, d, |d|
     e = np.subtract(p, g, out=terms[2])
     np.abs(e, out=terms[0])
     terms[0] /= g
     np.square(e, out=terms[2])
     np.divide(terms[2], g, out=terms[1])
-    r = p / g
+    r = np.divide(p, g, out=ws.r)
     d = np.log(r, out=terms[4])  # ln p - ln g, as ln(p / g)
     np.square(d, out=terms[3])
     np.abs(d, out=terms[5])
@@ -104,7 +109,7 @@ def image_metrics(
     row = np.empty((6 + len(DELTA_THRESHOLDS), h))
     row[:6] = terms.sum(axis=2)
     inv_row = w - n_row
-    hit = np.empty((h, w), np.bool_)
+    hit = ws.hit  # the buffer of `invalid`, which is not needed any more
     for k, t in enumerate(DELTA_THRESHOLDS):
         np.less(thr, np.float32(t), out=hit)
         row[6 + k] = hit.view(np.uint8).sum(axis=1, dtype=np.int32) - inv_row  # invalid pixels have ratio 1
@@ -119,6 +124,22 @@ def image_metrics(
     return np.concatenate([plain, weighted]), ratio
 
 
+class _Workspace(threading.local):
+    """Per-thread scratch arrays, reused across images of one size (fresh multi-MB
+    temporaries per image are mmap'd and page-fault on first touch)."""
+
+    def get(self, h: int, w: int) -> SimpleNamespace:
+        if getattr(self, "shape", None) != (h, w):
+            f32 = functools.partial(np.empty, dtype=np.float32)
+            b = functools.partial(np.empty, dtype=np.bool_)
+            self.arrays = SimpleNamespace(valid=b((h, w)), hit=b((h, w)), p=f32((h, w)), g=f32((h, w)), r=f32((h, w)), terms=f32((6, h, w)))
+            self.shape = (h, w)
+        return self.arrays
+
+
+_WORKSPACE = _Workspace()
+
+
 def _median(x: np.ndarray) -> float:
     """numpy's median (mean of the two middle values for even sizes) of finite ``x``, in place.
 
@@ -126,7 +147,10 @@ def _median(x: np.ndarray) -> float:
     the inputs here are finite by construction.
     """
     k = x.size // 2
-    x.partition(k)
+    if x.dtype == np.float32 and x.size and x.min() > 0:
+        x.view(np.int32).partition(k)  # positive floats sort like their bit patterns: 2x faster
+    else:
+        x.partition(k)
     return float(x[k]) if x.size % 2 else (float(x[k]) + float(x[:k].max())) / 2
 
 
