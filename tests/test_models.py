@@ -175,3 +175,14 @@ def test_depth_norm_makes_self_supervised_loss_scale_free():
                 rec[norm, scale] = float(compute_losses(model, item["rgb"][None], LossWeights(exp=0.0, depth_norm=norm))["rec"])
     assert rec[True, 1.0] == pytest.approx(rec[True, 3.0], rel=1e-4)
     assert rec[False, 1.0] != pytest.approx(rec[False, 3.0], rel=1e-3)
+
+
+def test_centered_disparity_pins_each_panoramas_mean_logit():
+    torch.manual_seed(0)
+    model = DepthPoseModel("cube", 2, 0.25, 4, center_disp=True)
+    with torch.no_grad():
+        model.dispnet.disp["0"][1].bias += 5.0  # a drifted level has no effect
+        disp = model.depth(torch.rand(2, 6, 3, 16, 16))[0]
+    logit = torch.logit(disp.double()).flatten(1)
+    assert torch.allclose(logit.mean(1), torch.full((2,), model.dispnet.init_logit, dtype=torch.float64), atol=1e-4)
+    assert logit.std(1).min() > 0  # structure is kept

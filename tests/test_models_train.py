@@ -152,3 +152,11 @@ def test_pose_warmup_freezes_dispnet_only_where_poses_drive_the_warp(tmp_path, v
     changed = {k for k in before if not torch.equal(before[k], after[k])}
     assert any(k.startswith("posenet.") for k in changed)
     assert any(k.startswith("dispnet.") for k in changed) != frozen
+
+
+def test_smoothness_weight_is_off_in_the_warmup_then_ramps_in(tmp_path):
+    tr = Trainer(tiny(max_steps=1, pose_warmup_steps=4, sm_ramp_steps=10), tmp_path / "ramp")
+    sm = [tr._weights_at(step).sm for step in (0, 3, 4, 9, 14, 100)]
+    full = tr.weights.sm
+    assert full > 0
+    assert sm == pytest.approx([0, 0, 0, full / 2, full, full])

@@ -87,10 +87,13 @@ def _channels(base: list[int], width_mult: float, levels: int) -> list[int]:
 class DispNet(nn.Module):
     """SfMLearner's DispNetS: encoder-decoder with skips, sigmoid disparity at 4 scales.
 
-    Two changes from SfMLearner, both for stable training from scratch: ELU instead of
-    ReLU (as monodepth), so decoder units cannot die when an early, consistent gradient
-    pushes the whole disparity map one way; and ``init_disp`` sets the output biases so
-    the untrained network predicts that disparity everywhere (see DepthPoseModel).
+    Changes from SfMLearner, for stable training from scratch: ELU instead of ReLU (as
+    monodepth), so decoder units cannot die when an early, consistent gradient pushes the
+    whole disparity map one way; ``init_disp`` sets the output biases so the untrained
+    network predicts that disparity everywhere (see DepthPoseModel); and ``center``
+    (for scale-free, self-supervised training) subtracts each panorama's mean logit and
+    adds the initial one, so the unobservable global level cannot drift the sigmoid into
+    saturation (measured: it does within ~10^3 steps, and the map goes flat).
 
     Args:
         mode: ``"cube"`` or ``"equi"``.
@@ -103,11 +106,12 @@ class DispNet(nn.Module):
 
     KERNELS = (7, 5, 3, 3, 3, 3, 3)
 
-    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7, init_disp: float = 0.5):
+    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7, init_disp: float = 0.5, center: bool = False):
         super().__init__()
         if not N_SCALES <= levels <= 7:
             raise ValueError(f"levels must be in [{N_SCALES}, 7], got {levels}")
-        self.mode, self.levels = mode, levels
+        self.mode, self.levels, self.center = mode, levels, center
+        self.init_logit = math.log(init_disp / (1 - init_disp))
         a = "elu"
         enc = _channels([32, 64, 128, 256, 512, 512, 512], width_mult, levels)
         dec = _channels([16, 32, 64, 128, 256, 512, 512], width_mult, levels)
@@ -124,7 +128,7 @@ class DispNet(nn.Module):
             self.iconv.append(conv(mode, dec[lvl] + skip + extra, dec[lvl], 3, 1, a))
             if lvl < N_SCALES:
                 self.disp[str(lvl)] = head = conv(mode, dec[lvl], 1, 3, act=None)
-                nn.init.constant_(head[1].bias, math.log(init_disp / (1 - init_disp)))
+                nn.init.constant_(head[1].bias, self.init_logit)
             cin = dec[lvl]
         self.up = Upsample(mode)
 
@@ -145,8 +149,16 @@ class DispNet(nn.Module):
                 parts.append(self.up(disps[lvl + 1]))
             h = self.iconv[i](torch.cat(parts, 1))
             if lvl < N_SCALES:
-                disps[lvl] = torch.sigmoid(self.disp[str(lvl)](h))
+                disps[lvl] = torch.sigmoid(self._centered(self.disp[str(lvl)](h)))
         return [disps[s] for s in range(N_SCALES)]
+
+    def _centered(self, logit: Tensor) -> Tensor:
+        """With ``center``, each panorama's mean logit is pinned to the initial one."""
+        if not self.center:
+            return logit
+        per_image = logit.reshape(-1, 6 * logit[0].numel()) if self.mode == "cube" else logit.flatten(1)
+        mean = per_image.mean(1).repeat_interleave(6 if self.mode == "cube" else 1)
+        return logit - mean[:, None, None, None] + self.init_logit
 
 
 class PoseNet(nn.Module):
@@ -245,15 +257,17 @@ class DepthPoseModel(nn.Module):
         min_depth, max_depth: metres; depth = 1 / (a * disp + b) spans this range, and the
             untrained DispNet predicts their geometric mean (1.4 m for 0.1-20 m), not the
             0.2 m that sigmoid(0) would give.
+        center_disp: pin the mean disparity logit (see :class:`DispNet`); for training
+            without metric poses, where the depth scale is arbitrary anyway.
     """
 
-    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0, pose_width_mult: float | None = None):
+    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0, pose_width_mult: float | None = None, center_disp: bool = False):
         super().__init__()
         self.mode, self.n_src = mode, n_src
         self.min_depth, self.max_depth = min_depth, max_depth
         lo, hi = 1 / max_depth, 1 / min_depth
         init_disp = (1 / math.sqrt(min_depth * max_depth) - lo) / (hi - lo)
-        self.dispnet = DispNet(mode, width_mult, levels, init_disp)
+        self.dispnet = DispNet(mode, width_mult, levels, init_disp, center_disp)
         self.posenet = PoseNet(mode, n_src, width_mult if pose_width_mult is None else pose_width_mult, levels, single_pose)
 
     def disp_to_depth(self, disp: Tensor) -> Tensor:

@@ -77,6 +77,9 @@ class TrainConfig(BaseModel):
     pose_warmup_steps: int = Field(
         0, ge=0, description="train only PoseNet for this many steps (DispNet frozen at its flat initial map)"
     )
+    sm_ramp_steps: int = Field(
+        0, ge=0, description="lambda_sm is 0 during the pose warm-up, then grows linearly to its value over this many steps"
+    )
     depth_norm: bool = Field(True, description="warp with mean-normalised depth when poses are predicted (fixes the scale)")
     seed: int = 0
     num_workers: int = Field(0, ge=0)
@@ -101,6 +104,16 @@ class TrainConfig(BaseModel):
     def mode(self) -> str:
         """Network layout: ``"equi"`` for the EQUI baseline, else ``"cube"``."""
         return "equi" if self.variant == "equi" else "cube"
+
+    @property
+    def uses_gt_pose(self) -> bool:
+        """Whether the warp uses (noisy) ground-truth poses, which fix a metric depth scale."""
+        return self.variant in ("pose_gt", "noisy_pose_gt")
+
+    @property
+    def center_disp(self) -> bool:
+        """Pin DispNet's mean logit: on whenever the depth scale is free (``depth_norm``, predicted poses)."""
+        return self.depth_norm and not self.uses_gt_pose
 
     @property
     def lambda_pose(self) -> float:

@@ -9,7 +9,8 @@ is a function of (seed, epoch) only, so a resumed run continues exactly where it
 Pose warm-up (``pose_warmup_steps``, not in the paper): for the first steps only PoseNet
 is updated, against DispNet's flat initial depth. Until PoseNet predicts some
 translation, the photometric loss carries no depth structure, and Adam lets the
-smoothness term flatten DispNet for good within ~100 steps (measured on `small`).
+smoothness term flatten DispNet for good within ~100 steps (measured on `small`); so
+lambda_sm is also 0 during the warm-up and then ramps in over ``sm_ramp_steps``.
 
 Incremental training (the paper's section 5.1): training starts on the first
 ``start_batches * batch_size`` items of a seeded permutation; after each pass over the
@@ -20,6 +21,7 @@ current subset, if the pass's mean loss is below gamma (or the stage has lasted
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import os
 import time
@@ -61,6 +63,7 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
         min_depth=cfg.min_depth,
         max_depth=cfg.max_depth,
         pose_width_mult=cfg.pose_width_mult,
+        center_disp=cfg.center_disp,
     )
 
 
@@ -110,7 +113,7 @@ class Trainer:
         self.optim = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, betas=cfg.betas)
         self.weights = loss_weights(cfg)
         # the pose warm-up matters only where PoseNet's poses drive the warp
-        self.warmup = 0 if cfg.variant in ("pose_gt", "noisy_pose_gt") else cfg.pose_warmup_steps
+        self.warmup = 0 if cfg.uses_gt_pose else cfg.pose_warmup_steps
         self.data = make_dataset(cfg)
         n = len(self.data)
         self.order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed)).tolist()
@@ -197,6 +200,12 @@ class Trainer:
             st["gamma"] *= inc.gamma_factor
             st["stage_start"] = st["step"]
 
+    def _weights_at(self, step: int) -> LossWeights:
+        """Loss weights of a step: lambda_sm off during the pose warm-up, then ramped in."""
+        since, ramp = step - self.warmup, self.cfg.sm_ramp_steps
+        frac = 0.0 if since < 0 else min(1.0, since / ramp) if ramp else 1.0
+        return dataclasses.replace(self.weights, sm=self.weights.sm * frac)
+
     def _pose_override(self, batch: dict) -> torch.Tensor | None:
         key = {"pose_gt": "pose_gt", "noisy_pose_gt": "pose_noisy"}.get(self.cfg.variant)
         return batch[key].to(self.device) if key else None
@@ -228,7 +237,7 @@ class Trainer:
             while st["step"] < max_steps and stopped == "max_steps":
                 for batch in self._epoch_loader():
                     t0 = time.perf_counter()
-                    parts = compute_losses(self.model, batch["rgb"].to(self.device), self.weights, self._pose_override(batch))
+                    parts = compute_losses(self.model, batch["rgb"].to(self.device), self._weights_at(st["step"]), self._pose_override(batch))
                     loss = parts["loss"]
                     if not torch.isfinite(loss):
                         raise PanosuncgError(f"loss became {float(loss)} at step {st['step'] + 1}", self.out)
