@@ -4,6 +4,7 @@ import math
 
 import pytest
 import torch
+import torch.nn.functional as F
 
 from panosuncg import geometry as G
 from panosuncg.models.losses import (
@@ -100,6 +101,27 @@ def test_photometric_loss_zero_for_true_warp_and_grows_with_pose_error(mode):
     assert finer[0] < 0.6 * losses[0]  # ... and it shrinks with resolution
 
 
+@pytest.mark.parametrize("mode", ["cube", "equirect"])
+def test_full_res_warps_coarse_disparities_at_the_input_resolution(mode):
+    ds = SyntheticRoomDataset(n_scenes=1, frames=3, height=32, mode=mode, seed=3)
+    item = ds[0]
+    rgb, pose = item["rgb"][None], item["pose_gt"][None]
+    model = OracleModel("cube" if mode == "cube" else "equi", 2, 0.25, 4)
+    model.set_depth(item["depth"][None])
+    rec = {}
+    for full in (False, True):
+        with torch.no_grad():
+            rec[full] = float(compute_losses(model, rgb, LossWeights(exp=0.0, full_res=full), pose_override=pose)["rec"])
+    assert rec[True] == pytest.approx(rec[False], rel=1e-5)  # full-resolution maps: upsampling is the identity
+    def pyramid(gt):  # [..., h, w] -> the four scales' area means
+        return [F.avg_pool2d(gt.flatten(0, -3), 2**s).reshape(*gt.shape[:-2], gt.shape[-2] // 2**s, -1) for s in range(4)]
+
+    model.depth = lambda tgt: pyramid(model.gt)
+    with torch.no_grad():
+        coarse = float(compute_losses(model, rgb, LossWeights(exp=0.0, full_res=True), pose_override=pose)["rec"])
+    assert coarse < 2 * rec[True]  # coarse true depth, upsampled, still warps nearly right at full resolution
+
+
 def test_ssim_error_zero_for_identical_images():
     x = torch.rand(6, 3, 8, 8)
     assert ssim_error(x, x, "cube").max() < 1e-4
@@ -132,7 +154,7 @@ def test_pose_consistency_zero_for_consistent_faces():
 
 @pytest.mark.parametrize(
     "mode,single,flags",
-    [("cube", False, {}), ("cube", True, {"ssim": True, "min_reproj": True, "automask": True}), ("equi", False, {"ssim": True})],
+    [("cube", False, {}), ("cube", True, {"ssim": True, "min_reproj": True, "automask": True, "full_res": True}), ("equi", False, {"ssim": True})],
 )
 def test_gradients_reach_both_networks(mode, single, flags):
     torch.manual_seed(0)

@@ -22,7 +22,9 @@ the depth is used as predicted (metric).
 Extras (off by default): ``ssim`` uses 0.85 (1 - SSIM)/2 + 0.15 L1 as the per-pixel error,
 ``min_reproj`` takes the per-pixel minimum over sources instead of the mean, and
 ``automask`` ignores pixels where the un-warped source already matches the target better
-than the warped one (monodepth2's static-pixel mask).
+than the warped one (monodepth2's static-pixel mask), and ``full_res`` upsamples every
+scale's disparity to the input resolution before warping (monodepth2), instead of
+comparing downsampled images, so coarse scales see the same parallax in pixels.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ class LossWeights:
     min_reproj: bool = False
     automask: bool = False
     depth_norm: bool = True
+    full_res: bool = False
 
 
 def _flat(x: Tensor, mode: Mode) -> Tensor:
@@ -124,6 +127,11 @@ def _downsample(x: Tensor, factor: int, mode: Mode) -> Tensor:
     return _like(F.avg_pool2d(_flat(x, mode), factor), x) if factor > 1 else x
 
 
+def _upsample(x: Tensor, size: tuple[int, int], mode: Mode) -> Tensor:
+    """Bilinear upsampling of maps [B, (6,) C, h, w] to ``size`` (per face for cubemaps)."""
+    return _like(F.interpolate(_flat(x, mode), size=size, mode="bilinear", align_corners=False), x)
+
+
 def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pose_override: Tensor | None = None) -> dict[str, Tensor]:
     """Run both networks on a snippet batch and evaluate the objective.
 
@@ -153,6 +161,8 @@ def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pos
     reduce = (lambda e: e.min(0).values) if weights.min_reproj else (lambda e: e.mean(0))
     rec = []
     for s, disp in enumerate(disps):
+        if weights.full_res:
+            disp = _upsample(disp, tgt.shape[-2:], mode)
         factor = tgt.shape[-1] // disp.shape[-1]
         tgt_s = _downsample(tgt, factor, mode)
         src_s = _downsample(src.flatten(0, 1), factor, mode)  # [B*n_src, ...], batched warp
@@ -166,6 +176,8 @@ def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pos
         errs = errs.reshape(b, n_src, *errs.shape[1:]).transpose(0, 1)  # [n_src, B, ...]
         if use_masks:
             masks = out["masks"][s]  # [B, 6, n_src, h, w] or [B, n_src, H, W]
+            if weights.full_res:
+                masks = _upsample(masks, tgt.shape[-2:], mode)
             masks = masks.permute(2, 0, 1, 3, 4)[:, :, :, None] if mode == "cube" else masks.transpose(0, 1)[:, :, None]
             loss_map = reduce(errs * masks)
         else:

@@ -74,6 +74,7 @@ class TrainConfig(BaseModel):
     ssim: bool = Field(False, description="extra: 0.85 SSIM + 0.15 L1 photometric error")
     min_reproj: bool = Field(False, description="extra: per-pixel minimum over sources")
     automask: bool = Field(False, description="extra: ignore pixels that the un-warped source explains")
+    full_res: bool = Field(False, description="extra: warp every scale at the input resolution (upsampled disparity)")
     pose_warmup_steps: int = Field(
         0, ge=0, description="train only PoseNet for this many steps (DispNet frozen at its flat initial map)"
     )

@@ -68,7 +68,7 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
 
 
 def loss_weights(cfg: TrainConfig) -> LossWeights:
-    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask, cfg.depth_norm)
+    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask, cfg.depth_norm, cfg.full_res)
 
 
 def make_dataset(cfg: TrainConfig, split: str = "train") -> Dataset:
