@@ -270,3 +270,15 @@ def test_gradients_flow_through_warp():
     out = G.warp_equi(src, depth, G.pose_vec_to_matrix(pose + torch.tensor([0.1, 0, 0, 0, 0.05, 0])))
     out.sum().backward()
     assert src.grad.abs().sum() > 0 and depth.grad.abs().sum() > 0 and pose.grad.abs().sum() > 0
+
+
+def test_rays_to_angles_has_finite_gradients_at_the_poles():
+    from panosuncg.geometry.equirect import rays_to_angles
+
+    d = torch.tensor([[1e-4, 1.0, 0.0], [0.0, -2.0, 1e-5], [3e-4, 1.0, -2e-4], [0.3, 0.2, 0.9]], requires_grad=True)
+    lon, lat = rays_to_angles(d)
+    (lon.sum() + lat.sum()).backward()
+    assert torch.isfinite(d.grad).all()
+    ref = torch.asin(d[:, 1] / d.norm(dim=-1))
+    assert torch.allclose(lat, ref, atol=1e-3)
+    assert float(lat[3]) == pytest.approx(math.asin(0.2 / math.sqrt(0.94)), abs=1e-6)

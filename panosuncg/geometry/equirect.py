@@ -44,8 +44,12 @@ def angles_to_rays(lon: Tensor, lat: Tensor) -> Tensor:
     return torch.stack([c * torch.sin(lon), torch.sin(lat), c * torch.cos(lon)], dim=-1)
 
 
-def rays_to_angles(d: Tensor, eps: float = 1e-12) -> tuple[Tensor, Tensor]:
+def rays_to_angles(d: Tensor, eps: float = 1e-24) -> tuple[Tensor, Tensor]:
     """Inverse of :func:`angles_to_rays` for any non-zero vectors.
+
+    Latitude is ``atan2(y, sqrt(x^2 + z^2))`` rather than ``asin(y / |d|)``: the same
+    angle, but asin's derivative is infinite where y / |d| rounds to +-1 (within ~0.02
+    degrees of a pole in float32), which turned training gradients into NaN.
 
     Args:
         d: [..., 3] directions or points in the camera frame (need not be unit).
@@ -53,10 +57,8 @@ def rays_to_angles(d: Tensor, eps: float = 1e-12) -> tuple[Tensor, Tensor]:
         ``(lon, lat)``, each [...] radians; lon = atan2(x, z), lat = asin(y / |d|).
     """
     x, y, z = d.unbind(-1)
-    r = torch.sqrt(x * x + y * y + z * z).clamp_min(eps)
-    lat = torch.asin((y / r).clamp(-1.0, 1.0))
-    lon = torch.atan2(x, z)
-    return lon, lat
+    rho = torch.sqrt((x * x + z * z).clamp_min(eps))  # clamped inside: sqrt's gradient stays finite at the axis
+    return torch.atan2(x, z), torch.atan2(y, rho)
 
 
 def equirect_rays(height: int, width: int | None = None, *, device=None, dtype=torch.float32) -> Tensor:
