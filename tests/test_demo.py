@@ -15,8 +15,16 @@ def test_demo_runs_the_whole_pipeline(tmp_path):
     assert "Leaderboard" in proc.stdout and "constant depth, zero motion" in proc.stdout
     manifest = json.loads((out / "dataset" / "dataset.json").read_text())
     assert manifest["splits"]["test"]
-    for name in ("baseline", "reference"):
-        report = json.loads((out / f"report_{name}.json").read_text())
+    reports = {name: json.loads((out / f"report_{name}.json").read_text()) for name in ("baseline", "reference")}
+    for report in reports.values():
         assert report["depth"]["frames_scored"] > 0 and report["pose"]["pairs"] > 0
+    # the shipped weights learned depth: better than a constant map on every Table 1 metric
+    ours, const = (reports[n]["depth"]["metrics"] for n in ("baseline", "reference"))
+    for name in ("abs_rel", "sq_rel", "rmse", "rmse_log"):
+        assert ours[name] < 0.9 * const[name], name
+    for name in ("delta1", "delta2", "delta3"):
+        assert ours[name] >= const[name], name
+    assert ours["delta1"] > const["delta1"] + 0.1
+    assert reports["baseline"]["pose"]["metrics"]["rpe_t"] < 0.5 * reports["reference"]["pose"]["metrics"]["rpe_t"]
     assert (out / "preview.png").stat().st_size > 10_000
     assert (out / "REPORT.md").read_text().startswith("# panosuncg demo")
