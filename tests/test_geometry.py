@@ -281,4 +281,4 @@ def test_rays_to_angles_has_finite_gradients_at_the_poles():
     assert torch.isfinite(d.grad).all()
     ref = torch.asin(d[:, 1] / d.norm(dim=-1))
     assert torch.allclose(lat, ref, atol=1e-3)
-    assert float(lat[3]) == pytest.approx(math.asin(0.2 / math.sqrt(0.94)), abs=1e-6)
+    assert float(lat[3].detach()) == pytest.approx(math.asin(0.2 / math.sqrt(0.94)), abs=1e-6)
