@@ -1,8 +1,10 @@
-"""The one exception type users see: a clear, one-line problem, optionally tied to a file."""
+"""The one exception type users see (a clear, one-line problem, optionally tied to a file),
+and :class:`Problem`, one finding of a validation pass that collects many."""
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 
 class PanosuncgError(Exception):
@@ -17,3 +19,14 @@ class PanosuncgError(Exception):
         self.message = message
         self.path = None if path is None else os.fspath(path)
         super().__init__(f"{self.path}: {message}" if self.path else message)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One thing wrong with an input: ``path`` (a file, or a key inside a dataset) and ``message``."""
+
+    path: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.message}"

@@ -57,8 +57,8 @@ def test_flipped_pose_fails_the_geometric_check(copy):
     write_tum(copy / TRAJ / "poses.txt", ts, T)
     rehash(copy)  # hashes agree: only the geometry can tell
     report = check_dataset(copy, samples=8)
-    assert [p.where for p in report.problems] == [TRAJ]
-    assert "geometric check failed for 2 of 5 frame pairs" in report.problems[0].what
+    assert [p.path for p in report.problems] == [TRAJ]
+    assert "geometric check failed for 2 of 5 frame pairs" in report.problems[0].message
     bad = next(t for t in report.trajectories if t.key == TRAJ)
     assert {p.target for p in bad.failed} == {2, 3}
     assert all(t.ratio_max < 0.6 for t in report.trajectories if t.key != TRAJ)
@@ -72,7 +72,7 @@ def test_swapped_frames_fail_the_geometric_check(copy):
         b.write_bytes(data)
     rehash(copy)
     report = check_dataset(copy)
-    assert _problems(report) and all(p.where == TRAJ for p in report.problems)
+    assert _problems(report) and all(p.path == TRAJ for p in report.problems)
     bad = next(t for t in report.trajectories if t.key == TRAJ)
     assert {p.target for p in bad.failed} == {1, 2, 3}
     assert all(p.ratio > 0.7 for p in bad.failed)
@@ -90,7 +90,7 @@ def test_truncated_exr_and_changed_byte_are_named(copy):
     assert f"{TRAJ}/depth/000001.exr: sha256 differs from dataset.json (file changed or truncated)" in probs
     assert any(p.startswith(f"{TRAJ}/depth/000001.exr: unreadable EXR") for p in probs)
     assert "scene_00001/traj_00/rgb/000004.png: sha256 differs from dataset.json (file changed or truncated)" in probs
-    assert {p.where for p in report.problems} <= {f"{TRAJ}/depth/000001.exr", "scene_00001/traj_00/rgb/000004.png"}
+    assert {p.path for p in report.problems} <= {f"{TRAJ}/depth/000001.exr", "scene_00001/traj_00/rgb/000004.png"}
 
 
 def test_scene_in_two_splits(copy):
@@ -142,8 +142,8 @@ def test_wrong_dtype_shape_and_values(copy):
 def test_broken_manifest_and_missing_directory(copy, tmp_path):
     (copy / "dataset.json").write_text("{not json")
     report = check_dataset(copy)
-    assert len(report.problems) == 1 and report.problems[0].where == "dataset.json"
-    assert "invalid JSON" in report.problems[0].what
+    assert len(report.problems) == 1 and report.problems[0].path == "dataset.json"
+    assert "invalid JSON" in report.problems[0].message
     result = CliRunner().invoke(cli, ["check", str(tmp_path / "nowhere")])
     assert result.exit_code != 0
 
@@ -163,7 +163,7 @@ def test_cubemap_dataset(tmp_path):
     T[1, :3, :3] = T[1, :3, :3] @ np.diag([-1.0, 1.0, -1.0])
     write_tum(root / TRAJ / "poses.txt", ts, T)
     rehash(root)
-    assert [p.where for p in check_dataset(root).problems] == [TRAJ]
+    assert [p.path for p in check_dataset(root).problems] == [TRAJ]
     with pytest.raises(PanosuncgError, match="reads equirect datasets"):
         PanoSequenceDataset(root, "train")
 

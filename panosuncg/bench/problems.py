@@ -9,20 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from panosuncg.errors import PanosuncgError
+from panosuncg.errors import PanosuncgError, Problem
 
 MAX_PROBLEMS = 50
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One thing wrong with a submission or the ground truth."""
-
-    path: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"{self.path}: {self.message}"
 
 
 @dataclass

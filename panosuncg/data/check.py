@@ -39,22 +39,11 @@ import numpy as np
 
 from panosuncg.data.consistency import pair_consistency
 from panosuncg.data.manifest import EXT, MANIFEST, SPLITS, read_manifest, read_split_file
-from panosuncg.errors import PanosuncgError
+from panosuncg.errors import PanosuncgError, Problem
 from panosuncg.fileio import read_json, read_png, sha256_file
 from panosuncg.geometry import read_tum, relative_pose_np
 
 MIN_HEIGHT = 64
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One thing wrong with the dataset: ``where`` (a path relative to the root, or a key) and ``what``."""
-
-    where: str
-    what: str
-
-    def __str__(self) -> str:
-        return f"{self.where}: {self.what}"
 
 
 @dataclass(frozen=True)
@@ -231,8 +220,8 @@ class _Checker:
         self.pool = ThreadPoolExecutor(max_workers=workers)
         self.progress = progress
 
-    def problem(self, where, what: str) -> None:
-        self.report.problems.append(Problem(str(where), what))
+    def problem(self, path, message: str) -> None:
+        self.report.problems.append(Problem(str(path), message))
 
     def map(self, fn: Callable, items: list, label: str) -> Iterable:
         results = self.pool.map(fn, items)
@@ -386,7 +375,7 @@ class _Checker:
     # 6. geometric consistency
     def geometry(self, m: dict, poses: dict[str, np.ndarray], samples: int, max_ratio: float,
                  min_consistent: float, min_height: int) -> None:
-        bad = {p.where for p in self.report.problems}
+        bad = {p.path for p in self.report.problems}
         jobs = []
         for key in sorted(m["trajectories"]):
             info = m["trajectories"][key]
@@ -497,7 +486,7 @@ def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 
                 poses[key] = T
         checker.frames(m, on_disk)
         checker.geometry(m, poses, samples, max_ratio, min_consistent, min_height)
-    report.problems.sort(key=lambda p: p.where)
+    report.problems.sort(key=lambda p: p.path)
     if preview is not None and any(t.pairs for t in report.trajectories):
         report.summary["preview"] = str(write_preview(root, m, report, preview))
     return report
