@@ -244,3 +244,16 @@ def test_settings_validation():
         RenderSettings(camera="fisheye")
     with pytest.raises(PanosuncgError):
         RenderSettings(modalities=("rgb", "albedo"))
+
+
+def test_denoiser_reused_across_frames_and_sizes_matches_a_fresh_one():
+    from panosuncg.render.renderer import Denoiser
+
+    rng = np.random.default_rng(0)
+    frames = [tuple(rng.random(shape, dtype=np.float32) for _ in range(3)) for shape in ((32, 64, 3), (32, 64, 3), (16, 32, 3))]
+    reused = Denoiser("fast")
+    outs = [reused(*f) for f in frames]
+    for (color, albedo, normal), out in zip(frames, outs, strict=True):  # earlier results are not overwritten
+        assert out.shape == color.shape and np.isfinite(out).all()
+        assert np.abs(out - color).mean() > 1e-3  # it did denoise
+        np.testing.assert_array_equal(out, Denoiser("fast")(color, albedo, normal))

@@ -84,6 +84,10 @@ class RenderSettings:
 class Denoiser:
     """Intel Open Image Denoise RT filter on the CPU, reused across frames.
 
+    The filter is committed once per image size, on buffers owned here: a commit
+    re-initialises the network (0.25 s per 512x1024 frame, measured, almost as long as
+    the 0.30 s the denoising itself takes), so later frames only copy their pixels in.
+
     Args:
         quality: "fast", "balanced" or "high".
         threads: OIDN worker threads (None: all cores).
@@ -99,26 +103,30 @@ class Denoiser:
         self.device.commit()
         self.filter = pyoidn.Filter(self.device, pyoidn.OIDN_FILTER_TYPE_RT)
         self.quality = _QUALITY[quality]
+        self._buffers: dict[str, np.ndarray] = {}
+
+    def _bind(self, shape: tuple[int, ...]) -> None:
+        """Allocate the buffers for ``shape`` [H, W, 3] and commit the filter on them."""
+        fmt = self._oidn.OIDN_FORMAT_FLOAT3
+        self._buffers = {k: np.zeros(shape, np.float32) for k in ("color", "albedo", "normal", "output")}
+        for name, buf in self._buffers.items():
+            self.filter.set_image(name, buf, fmt)
+        self.filter.set_bool("hdr", True)
+        self.filter.set_bool("cleanAux", True)
+        self.filter.set_quality(self.quality)
+        self.filter.commit()
 
     def __call__(self, color: np.ndarray, albedo: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """Denoise linear HDR ``color`` [H, W, 3] with noise-free guides of the same shape."""
-        fmt = self._oidn.OIDN_FORMAT_FLOAT3
-        color, albedo, normal = (np.ascontiguousarray(a, dtype=np.float32) for a in (color, albedo, normal))
-        out = np.empty_like(color)
-        f = self.filter
-        f.set_image("color", color, fmt)
-        f.set_image("albedo", albedo, fmt)
-        f.set_image("normal", normal, fmt)
-        f.set_image("output", out, fmt)
-        f.set_bool("hdr", True)
-        f.set_bool("cleanAux", True)
-        f.set_quality(self.quality)
-        f.commit()
-        f.execute()
+        if self._buffers.get("color", np.empty(0)).shape != color.shape:
+            self._bind(color.shape)
+        for name, a in (("color", color), ("albedo", albedo), ("normal", normal)):
+            np.copyto(self._buffers[name], a, casting="same_kind")
+        self.filter.execute()
         err = self.device.get_error()
         if err:
             raise PanosuncgError(f"denoising failed: {err}")
-        return out
+        return self._buffers["output"].copy()
 
 
 class _MaybeFrozen:
