@@ -20,7 +20,7 @@ until the sigmoid saturates and DispNet outputs one flat map. With ground-truth 
 the depth is used as predicted (metric).
 
 Extras (off by default): ``ssim`` uses 0.85 (1 - SSIM)/2 + 0.15 L1 as the per-pixel error,
-``min_reproj`` takes the per-pixel minimum over sources instead of the mean, and
+``min_reproj`` takes the per-pixel minimum over sources instead of the mean,
 ``automask`` ignores pixels where the un-warped source already matches the target better
 than the warped one (monodepth2's static-pixel mask), and ``full_res`` upsamples every
 scale's disparity to the input resolution before warping (monodepth2), instead of
