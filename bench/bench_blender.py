@@ -16,7 +16,10 @@ extras), puts an equirectangular panoramic camera at the pose and times Cycles o
 CPU with the same thread count. ``compare`` prints the throughput ratio and the noise
 (RMSE in 8-bit sRGB against each renderer's own high-sample reference) at equal time.
 Bounces: Mitsuba ``max_depth = d`` (d path segments) corresponds to Cycles
-``max_bounces = d - 1``. Never a test: a peer comparison only.
+``max_bounces = d - 1``. Russian roulette: Cycles applies it from the first bounce by
+default (``min_light_bounces = 0``, set explicitly below); Mitsuba's ``rr_depth = 1`` is
+the same choice, ``rr_depth > d`` turns it off on our side only. Never a test: a peer
+comparison only.
 """
 
 from __future__ import annotations
@@ -50,7 +53,7 @@ def prepare(args) -> None:
     T = plan_trajectories(scene, 1, args.seed, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
     d = scenes.to_mitsuba(scene)
     r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.spp, max_depth=args.max_depth,
-                                                               denoise=False, modalities=("rgb",)))
+                                                               rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
     r.rgb(T, 0)  # warm-up: trace and compile
     times, cpu = [], []
     for i in range(3):
@@ -62,16 +65,16 @@ def prepare(args) -> None:
     noise = {}
     for spp in args.noise_spp:
         rr = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=spp, max_depth=args.max_depth,
-                                                                    denoise=False, modalities=("rgb",)))
+                                                                    rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
         rr.rgb(T, 0)
         t = time.perf_counter()
         np.save(out / f"mitsuba_spp{spp}.npy", rr.rgb(T, 7))
         noise[spp] = time.perf_counter() - t
-    meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth,
+    meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth, "rr_depth": args.rr_depth,
             "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_noise_s": noise,
             "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": r.mi.variant()}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
-                                                                 max_depth=args.max_depth, denoise=False, modalities=("rgb",)))
+                                                                 max_depth=args.max_depth, rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
     np.save(out / "mitsuba_ref.npy", ref.rgb(T, 99))
     (out / "meta.json").write_text(json.dumps(meta, indent=2))
     print(json.dumps(meta, indent=2))
@@ -124,6 +127,7 @@ def cycles(args) -> None:
     sc.cycles.max_bounces = bounces
     sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = bounces
     sc.cycles.transparent_max_bounces = bounces
+    sc.cycles.min_light_bounces = 0  # Russian roulette from the first bounce (Cycles' default)
     sc.cycles.caustics_reflective = sc.cycles.caustics_refractive = True
     sc.cycles.sample_clamp_indirect = 0.0
     sc.render.image_settings.file_format = "OPEN_EXR"
@@ -178,7 +182,7 @@ def compare(args) -> None:
     side = np.concatenate([srgb8(np.load(out / "mitsuba.npy")), srgb8(_read_exr(out / "cycles.exr"))], 0)
     Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
-           "threads": meta["threads"], "mitsuba_s": t_m, "cycles_s": t_c, "speedup": t_c / t_m,
+           "rr_depth": meta.get("rr_depth"), "threads": meta["threads"], "mitsuba_s": t_m, "cycles_s": t_c, "speedup": t_c / t_m,
            "mitsuba_cpu_s": meta["mitsuba_cpu_s"], "cycles_cpu_s": float(np.median(cyc["cycles_cpu_s"])),
            "speedup_cpu": float(np.median(cyc["cycles_cpu_s"])) / meta["mitsuba_cpu_s"],
            "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise}
@@ -195,6 +199,7 @@ def main() -> None:
     p.add_argument("--height", type=int, default=512)
     p.add_argument("--spp", type=int, default=16)
     p.add_argument("--max-depth", type=int, default=4)
+    p.add_argument("--rr-depth", type=int, default=5, help="Mitsuba rr_depth (1 = Russian roulette like Cycles)")
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     p.add_argument("--ref-spp", type=int, default=256)
     p.add_argument("--noise-spp", type=int, nargs="+", default=[4, 16, 64])

@@ -3,7 +3,9 @@
 Measures, on a generated scene and a planned trajectory:
 
 - a complete frame (RGB path-traced at the given quality + OIDN + geometry passes,
-  written to disk) and its parts, median over frames after two warm-up frames;
+  written to disk) and its parts, median over frames after two warm-up frames, both
+  one frame at a time and as ``render_frames`` runs a trajectory (files written on a
+  background thread while the next frame renders);
 - a bare ``mi.render`` of the same frame (same scene, sensor, path integrator and spp)
   and the pipeline's overhead over it;
 - peak resident memory of the process;
@@ -31,16 +33,19 @@ def median(xs: list[float]) -> float:
     return float(np.median(xs))
 
 
-def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: int, quality: str) -> dict:
+def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth: int, frames: int, quality: str,
+                    denoise: bool = True) -> dict:
     from panosuncg import scenes
     from panosuncg.render.build import peak_rss_mib
     from panosuncg.render.renderer import GUIDE_SPP, FrameRenderer, RenderSettings, write_frame
+    from panosuncg.render.trajectory import render_frames
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
     scene = scenes.generate_scene(0, scenes.load_preset(preset))
     d = scenes.to_mitsuba(scene)
     poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=frames + 2, min_frames=4))[0].T_wc
-    settings = RenderSettings(height=height, spp=spp, max_depth=max_depth, denoise_quality=quality)
+    settings = RenderSettings(height=height, spp=spp, max_depth=max_depth, rr_depth=rr_depth, denoise=denoise,
+                              denoise_quality=quality)
     t0 = time.perf_counter()
     r = FrameRenderer(d, scenes.shape_labels(d), settings)
     load_s = time.perf_counter() - t0
@@ -61,11 +66,20 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, frames: 
         timed(row, "geometry", lambda T=T: r.geometry(T))
         r.sensor.set_pose(T)
         color = timed(row, "bare_mi_render", lambda i=i: np.asarray(mi.render(r.scene, seed=i, spp=spp), dtype=np.float32))
-        aux = timed(row, "guides", lambda i=i: np.asarray(
-            mi.render(r.scene, integrator=r.guides, seed=i, spp=min(spp, GUIDE_SPP)), dtype=np.float32))
-        timed(row, "oidn", lambda color=color, aux=aux: r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:]))
+        if denoise:
+            aux = timed(row, "guides", lambda i=i: np.asarray(
+                mi.render(r.scene, integrator=r.guides, seed=i, spp=GUIDE_SPP), dtype=np.float32))
+            timed(row, "oidn", lambda color=color, aux=aux: r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:]))
         rows.append(row)
     res = {k: median([row[k] for row in rows[2:]]) for k in rows[0]}
+    # What a trajectory render or build chunk achieves: render_frames writes frame i on a
+    # background thread while frame i + 1 renders; seconds between finished frames.
+    stamps: list[float] = []
+    c0 = time.process_time()
+    render_frames(r, poses, out / "pipelined", range(len(poses)), 0, skip_existing=False,
+                  on_frame=lambda _i: stamps.append(time.perf_counter()))
+    res["pipelined_frame_s"] = median(np.diff(stamps)[2:].tolist())
+    res["pipelined_frame_cpu_s"] = (time.process_time() - c0) / len(poses)
     res["overhead_vs_bare"] = res["frame_total_s"] / res["bare_mi_render_s"] - 1
     res["overhead_vs_bare_cpu"] = res["frame_total_cpu_s"] / res["bare_mi_render_cpu_s"] - 1
     res.update(scene_load_s=load_s, first_frame_s=rows[0]["frame_total_s"], frozen_recordings=r.recordings,
@@ -125,6 +139,8 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=512)
     ap.add_argument("--spp", type=int, default=None, help="default: RenderSettings().spp")
     ap.add_argument("--max-depth", type=int, default=None)
+    ap.add_argument("--rr-depth", type=int, default=None)
+    ap.add_argument("--no-denoise", action="store_true", help="RGB without OIDN (and without its guides)")
     ap.add_argument("--oidn", default=None, help="OIDN quality (default: RenderSettings)")
     ap.add_argument("--frames", type=int, default=8)
     ap.add_argument("--dask", action="store_true", help="also measure Dask scaling 1 -> 2 workers")
@@ -141,9 +157,11 @@ def main() -> None:
         return
     dflt = RenderSettings()
     spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.oidn or dflt.denoise_quality
+    rr = args.rr_depth or dflt.rr_depth
     res = {"machine": {"cores": os.cpu_count(), "loadavg_before": os.getloadavg()},
-           "settings": {"preset": args.preset, "height": args.height, "spp": spp, "max_depth": depth, "oidn": quality}}
-    res["frame"] = frame_benchmark(args.preset, args.height, spp, depth, args.frames, quality)
+           "settings": {"preset": args.preset, "height": args.height, "spp": spp, "max_depth": depth, "rr_depth": rr,
+                        "oidn": "off" if args.no_denoise else quality}}
+    res["frame"] = frame_benchmark(args.preset, args.height, spp, depth, rr, args.frames, quality, not args.no_denoise)
     paper = load_build_config("panosuncg")
     n = paper.scenes.count * paper.trajectories.count * paper.trajectory_config().frames
     scale = (paper.render.height / args.height) ** 2

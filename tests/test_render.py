@@ -257,3 +257,52 @@ def test_denoiser_reused_across_frames_and_sizes_matches_a_fresh_one():
         assert out.shape == color.shape and np.isfinite(out).all()
         assert np.abs(out - color).mean() > 1e-3  # it did denoise
         np.testing.assert_array_equal(out, Denoiser("fast")(color, albedo, normal))
+
+
+def test_russian_roulette_setting_reaches_the_path_tracer_and_is_unbiased(room):
+    d, labels, _ = room
+    T = pose(level_camera_rotation(0.4), [2.5, 2.0, 1.5])
+
+    def rgb(rr: int) -> np.ndarray:
+        s = RenderSettings(height=32, spp=512, max_depth=6, rr_depth=rr, denoise=False, modalities=("rgb",))
+        return FrameRenderer(d, labels, s).rgb(T, 3)
+
+    full, roulette = rgb(6), rgb(1)
+    assert not np.array_equal(full, roulette)  # paths were cut early: the setting is applied
+    assert abs(roulette.mean() / full.mean() - 1) < 0.03  # ...without darkening the image
+    with pytest.raises(PanosuncgError):
+        RenderSettings(rr_depth=0)
+
+
+class _FailsAt:
+    """A FrameRenderer stand-in whose ``render`` raises at frame ``bad``."""
+
+    def __init__(self, renderer, bad: int):
+        self.renderer, self.bad, self.settings = renderer, bad, renderer.settings
+
+    def render(self, T, seed):
+        if seed == self.bad:
+            raise RuntimeError("boom")
+        return self.renderer.render(T, seed)
+
+
+def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path, monkeypatch):
+    import panosuncg.render.trajectory as traj
+    from panosuncg.fileio import sha256_file
+
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=16, spp=1, denoise=False))
+    poses = np.stack(random_poses(4, seed=2))
+    seen: list[int] = []
+    hashes = traj.render_frames(r, poses, tmp_path / "ok", range(4), 0, on_frame=seen.append)
+    assert seen == [0, 1, 2, 3]
+    assert len(hashes) == 4 * 5 and all(sha256_file(tmp_path / "ok" / k) == v for k, v in hashes.items())
+
+    monkeypatch.setattr(traj, "frame_seed", lambda base, i: i)
+    seen.clear()
+    with pytest.raises(RuntimeError, match="boom"):
+        traj.render_frames(_FailsAt(r, 2), poses, tmp_path / "bad", range(4), 0, on_frame=seen.append)
+    assert seen == [0]  # frame 1 was still being written when frame 2 failed...
+    assert traj.frames_done(tmp_path / "bad", 1, r.settings.modalities)  # ...and it was finished
+    assert not traj.frames_done(tmp_path / "bad", 2, r.settings.modalities)
+    assert not list((tmp_path / "bad").rglob(".*"))  # no temporary files left

@@ -4,20 +4,25 @@ from __future__ import annotations
 
 import click
 
+from panosuncg.render.renderer import RenderSettings
+
+_DEFAULT = RenderSettings()
+
 
 @click.command("render")
 @click.argument("scene_dir", type=click.Path(exists=True, file_okay=False))
 @click.argument("traj_dir", type=click.Path(exists=True, file_okay=False))
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Output folder (frames go to <modality>/NNNNNN.*).")
 @click.option("--height", default=512, show_default=True, type=click.IntRange(2), help="Equirect height H (width 2H; cube faces H/2).")
-@click.option("--spp", default=4, show_default=True, type=click.IntRange(1), help="Path-tracer samples per pixel.")
-@click.option("--max-depth", default=4, show_default=True, type=click.IntRange(1), help="Path length limit (2 = direct light only).")
+@click.option("--spp", default=_DEFAULT.spp, show_default=True, type=click.IntRange(1), help="Path-tracer samples per pixel.")
+@click.option("--max-depth", default=_DEFAULT.max_depth, show_default=True, type=click.IntRange(1), help="Path length limit (2 = direct light only).")
+@click.option("--rr-depth", default=_DEFAULT.rr_depth, show_default=True, type=click.IntRange(1), help="Path length where Russian roulette starts.")
 @click.option("--cubemap", is_flag=True, help="Render six cube faces (stored as a 6w x w strip, paper face order).")
 @click.option("--no-denoise", is_flag=True, help="Skip Open Image Denoise.")
 @click.option("--modalities", default="rgb,depth,normal,semantic,instance", show_default=True, help="Comma-separated passes.")
 @click.option("--exr", is_flag=True, help="Also write linear RGB as rgb_linear/NNNNNN.exr.")
 @click.option("--seed", default=None, type=int, help="Sampler seed (default: trajectory.json's seed).")
-def command(scene_dir, traj_dir, out, height, spp, max_depth, cubemap, no_denoise, modalities, exr, seed) -> None:
+def command(scene_dir, traj_dir, out, height, spp, max_depth, rr_depth, cubemap, no_denoise, modalities, exr, seed) -> None:
     """Render every pose of TRAJ_DIR/poses.txt in the scene at SCENE_DIR."""
     from rich.progress import (
         BarColumn,
@@ -28,11 +33,10 @@ def command(scene_dir, traj_dir, out, height, spp, max_depth, cubemap, no_denois
     )
 
     from panosuncg.geometry.transforms import read_tum
-    from panosuncg.render.renderer import RenderSettings
     from panosuncg.render.trajectory import render_trajectory
 
     settings = RenderSettings(
-        height=height, camera="cubemap" if cubemap else "equirect", spp=spp, max_depth=max_depth,
+        height=height, camera="cubemap" if cubemap else "equirect", spp=spp, max_depth=max_depth, rr_depth=rr_depth,
         denoise=not no_denoise, modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), rgb_exr=exr,
     )
     n = len(read_tum(f"{traj_dir}/poses.txt")[0])

@@ -70,15 +70,19 @@ class TrajectoriesSection(_Strict):
     params: dict = Field(default_factory=dict)
 
 
+_DEFAULT = RenderSettings()
+
+
 class RenderSection(_Strict):
     """Passes and quality; see :class:`panosuncg.render.renderer.RenderSettings`."""
 
     height: Annotated[int, Field(ge=2, multiple_of=2)] = 512
     camera: Literal["equirect", "cubemap"] = "equirect"
-    spp: Annotated[int, Field(ge=1)] = 4
-    max_depth: Annotated[int, Field(ge=1)] = 4
+    spp: Annotated[int, Field(ge=1)] = _DEFAULT.spp
+    max_depth: Annotated[int, Field(ge=1)] = _DEFAULT.max_depth
+    rr_depth: Annotated[int, Field(ge=1)] = _DEFAULT.rr_depth
     denoise: bool = True
-    denoise_quality: Literal["fast", "balanced", "high"] = "fast"
+    denoise_quality: Literal["fast", "balanced", "high"] = _DEFAULT.denoise_quality  # type: ignore[assignment]
     modalities: tuple[Literal[MODALITIES], ...] = MODALITIES  # type: ignore[valid-type]
     rgb_exr: bool = False
 

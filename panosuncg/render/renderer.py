@@ -31,12 +31,19 @@ from panosuncg.render.sensors import MODES, sensor_dict
 MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
 GEOMETRY = ("depth", "normal", "semantic", "instance")
 _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
-GUIDE_SPP = 4  # samples per pixel of the denoiser's albedo/normal guides (anti-aliased, noise-free)
+# Samples per pixel of the denoiser's first-hit albedo/normal guides, whatever the RGB spp:
+# anti-aliased guides keep textures sharp even under a 1-spp colour image (measured, bench/).
+GUIDE_SPP = 4
 
 
 @dataclass(frozen=True)
 class RenderSettings:
     """How frames are rendered.
+
+    The default quality (1 spp, ``max_depth`` 8, Russian roulette from the first bounce,
+    OIDN "fast" on 4-spp guides) was chosen by measurement: against a converged render it
+    has half the 8-bit error of 4 spp at ``max_depth`` 4 in less than half the time
+    (bench/RESULTS.md, "Choosing the default quality").
 
     Attributes:
         height: equirect height H (width 2H); cube faces are ``H // 2`` square.
@@ -44,6 +51,8 @@ class RenderSettings:
         spp: path-tracer samples per pixel (RGB only; geometry uses one centre ray).
         max_depth: path length limit of the path tracer (Mitsuba's ``max_depth``;
             2 = direct light only).
+        rr_depth: path length from which Russian roulette may end a path early
+            (Mitsuba's ``rr_depth``; unbiased: long paths get cheap, not dark).
         denoise: run Intel Open Image Denoise with albedo and normal guides.
         denoise_quality: OIDN quality, "fast", "balanced" or "high".
         modalities: which of ``MODALITIES`` to produce.
@@ -52,8 +61,9 @@ class RenderSettings:
 
     height: int = 512
     camera: str = "equirect"
-    spp: int = 4
-    max_depth: int = 4
+    spp: int = 1
+    max_depth: int = 8
+    rr_depth: int = 1
     denoise: bool = True
     denoise_quality: str = "fast"
     modalities: tuple[str, ...] = MODALITIES
@@ -64,8 +74,8 @@ class RenderSettings:
             raise PanosuncgError(f"camera must be one of {MODES}, got {self.camera!r}")
         if self.height < 2 or self.height % 2:
             raise PanosuncgError(f"height must be an even number >= 2, got {self.height}")
-        if self.spp < 1 or self.max_depth < 1:
-            raise PanosuncgError("spp and max_depth must be >= 1")
+        if self.spp < 1 or self.max_depth < 1 or self.rr_depth < 1:
+            raise PanosuncgError("spp, max_depth and rr_depth must be >= 1")
         if self.denoise_quality not in _QUALITY:
             raise PanosuncgError(f"denoise_quality must be one of {sorted(_QUALITY)}, got {self.denoise_quality!r}")
         bad = [m for m in self.modalities if m not in MODALITIES]
@@ -194,7 +204,7 @@ class FrameRenderer:
         d.pop("sensor", None)
         d.pop("integrator", None)
         d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
-        d["integrator"] = {"type": "path", "max_depth": int(s.max_depth)}
+        d["integrator"] = {"type": "path", "max_depth": int(s.max_depth), "rr_depth": int(s.rr_depth)}
         try:
             self.scene = mi.load_dict(d)
         except Exception as exc:  # noqa: BLE001 - Mitsuba raises RuntimeError with long text
@@ -251,7 +261,7 @@ class FrameRenderer:
 
     def _guides_kernel(self, scene, integrator, origin, rot, seed):
         self.sensor.origin, self.sensor.rot = origin, rot
-        return self.mi.render(scene, integrator=integrator, seed=seed, spp=min(self.settings.spp, GUIDE_SPP))
+        return self.mi.render(scene, integrator=integrator, seed=seed, spp=GUIDE_SPP)
 
     @property
     def recordings(self) -> dict[str, int | None]:

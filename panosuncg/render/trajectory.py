@@ -81,26 +81,48 @@ def render_frames(
 ) -> dict[str, str]:
     """Render and write frames ``indices`` of a trajectory.
 
+    Frame ``i`` is written and hashed on a background thread while frame ``i + 1`` renders
+    (file encoding is single-threaded; the path tracer keeps both cores busy meanwhile).
+    At most one finished frame waits for its files, so memory stays bounded.
+
     Args:
         poses: [N, 4, 4] T_wc of the whole trajectory.
         out_dir: trajectory folder; files go to ``<modality>/<index:06d>.<ext>``.
         base_seed: trajectory seed; frame i uses :func:`frame_seed` (base_seed, i).
         skip_existing: keep frames whose files all exist (resume).
-        on_frame: called with each finished frame index.
+        on_frame: called with each finished frame index, in order.
     Returns:
         ``{path relative to out_dir: sha256}`` of every file of these frames.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     out_dir = Path(out_dir)
     mods = list(renderer.settings.modalities) + (["rgb_linear"] if renderer.settings.rgb_exr and "rgb" in renderer.settings.modalities else [])
     cube = renderer.settings.camera == "cubemap"
     hashes: dict[str, str] = {}
-    for i in indices:
-        if not (skip_existing and frames_done(out_dir, i, mods)):
-            write_frame(out_dir, i, renderer.render(poses[i], frame_seed(base_seed, i)), cubemap=cube)
+
+    def finish(i: int, frame: dict | None) -> int:
+        if frame is not None:
+            write_frame(out_dir, i, frame, cubemap=cube)
         for rel in frame_paths(i, mods).values():
             hashes[rel] = sha256_file(out_dir / rel)
-        if on_frame is not None:
-            on_frame(i)
+        return i
+
+    with ThreadPoolExecutor(1, thread_name_prefix="panosuncg-writer") as writer:
+        pending = None
+        for i in indices:
+            frame = None
+            if not (skip_existing and frames_done(out_dir, i, mods)):
+                frame = renderer.render(poses[i], frame_seed(base_seed, i))
+            if pending is not None:
+                done = pending.result()
+                if on_frame is not None:
+                    on_frame(done)
+            pending = writer.submit(finish, i, frame)
+        if pending is not None:
+            done = pending.result()
+            if on_frame is not None:
+                on_frame(done)
     return hashes
 
 
