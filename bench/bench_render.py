@@ -10,7 +10,9 @@ Measures, on a generated scene and a planned trajectory:
   and the pipeline's overhead over it;
 - peak resident memory of the process;
 - optionally (``--dask``) a small build with 1 and 2 Dask workers (frames/s);
-- the projected core-hours of the ``panosuncg`` preset from the measured frame time.
+- the projected core-hours of the ``panosuncg`` preset from the measured frame time;
+- with ``--quality``, how close each path-tracer setting gets to a converged render and
+  how long its RGB stage takes (the table the default quality was chosen from).
 
 Usage::
 
@@ -44,6 +46,7 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
     scene = scenes.generate_scene(0, scenes.load_preset(preset))
     d = scenes.to_mitsuba(scene)
     poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=frames + 2, min_frames=4))[0].T_wc
+    poses = np.resize(poses, (frames + 2, 4, 4))  # the planner may return fewer: cycle through them
     settings = RenderSettings(height=height, spp=spp, max_depth=max_depth, rr_depth=rr_depth, denoise=denoise,
                               denoise_quality=quality)
     t0 = time.perf_counter()
@@ -88,28 +91,59 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
     return res
 
 
-def denoise_quality(preset: str, height: int, spps: list[int], ref_spp: int = 512) -> list[dict]:
-    """8-bit sRGB error (MAE, RMSE) against a ``ref_spp`` render, with and without OIDN."""
+# (spp, max_depth, rr_depth) rows of the quality table; the first is the old default.
+QUALITY_CONFIGS = ((4, 4, 5), (1, 8, 1), (2, 6, 1), (2, 8, 1), (4, 8, 1), (8, 8, 1))
+
+
+def quality_table(preset: str, height: int, ref_spp: int = 512, ref_depth: int = 12) -> list[dict]:
+    """Error of the stored 8-bit sRGB against a converged render, and the RGB stage's time.
+
+    For each (spp, max_depth, rr_depth) of ``QUALITY_CONFIGS``, with and without OIDN
+    "fast" (4-spp guides): MAE / RMSE of 8-bit sRGB and SSIM of its grey level against a
+    ``ref_spp``-spp, ``max_depth`` ``ref_depth`` render (so the bias of a short
+    ``max_depth`` counts as error, as it should), averaged over 2 poses x 2 seeds; wall
+    seconds of path tracing + guides + OIDN (median).
+    """
+    from skimage.metrics import structural_similarity
+
     from panosuncg import scenes
     from panosuncg.fileio import linear_to_srgb8
-    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+    from panosuncg.render.renderer import GUIDE_SPP, FrameRenderer, RenderSettings
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
     scene = scenes.generate_scene(0, scenes.load_preset(preset))
     d = scenes.to_mitsuba(scene)
-    labels = scenes.shape_labels(d)
-    T = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[1]
-
-    def rgb(spp: int, denoise: bool, quality: str = "fast") -> np.ndarray:
-        s = RenderSettings(height=height, spp=spp, denoise=denoise, denoise_quality=quality, modalities=("rgb",))
-        return linear_to_srgb8(FrameRenderer(d, labels, s).rgb(T, 5)).astype(float)
-
-    ref = rgb(ref_spp, False)
+    poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=6, min_frames=4))[0].T_wc[[1, 4]]
+    r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=height, modalities=("rgb",)))
+    mi = r.mi
+    ref_int = mi.load_dict({"type": "path", "max_depth": ref_depth})
+    refs = []
+    for T in poses:
+        r.sensor.set_pose(T)
+        chunks = [np.asarray(mi.render(r.scene, integrator=ref_int, seed=1000 + j, spp=64)) for j in range(ref_spp // 64)]
+        refs.append(linear_to_srgb8(np.mean(chunks, axis=0)).astype(float))
     rows = []
-    for spp in spps:
-        for denoise, quality in ((False, "-"), (True, "fast"), (True, "high")):
-            e = rgb(spp, denoise, quality if denoise else "fast") - ref
-            rows.append({"spp": spp, "oidn": quality, "mae": float(np.abs(e).mean()), "rmse": float(np.sqrt((e**2).mean()))})
+    for spp, depth, rr in QUALITY_CONFIGS:
+        integrator = mi.load_dict({"type": "path", "max_depth": depth, "rr_depth": rr})
+        for oidn in (False, True):
+            errs, secs = [], []
+            for k, T in enumerate(poses):
+                for seed in (7, 8):
+                    r.sensor.set_pose(T)
+                    t = time.perf_counter()
+                    c = np.asarray(mi.render(r.scene, integrator=integrator, seed=seed + 10 * k, spp=spp), dtype=np.float32)
+                    if oidn:
+                        aux = np.asarray(mi.render(r.scene, integrator=r.guides, seed=3, spp=GUIDE_SPP), dtype=np.float32)
+                        c = r.denoiser(c, np.clip(aux[..., :3], 0, 1), aux[..., 3:])
+                    secs.append(time.perf_counter() - t)
+                    img = linear_to_srgb8(np.maximum(c, 0)).astype(float)
+                    e = img - refs[k]
+                    errs.append((np.abs(e).mean(), np.sqrt((e**2).mean()),
+                                 structural_similarity(img.mean(-1), refs[k].mean(-1), data_range=255)))
+            mae, rmse, ssim = np.mean(errs, axis=0)
+            rows.append({"spp": spp, "max_depth": depth, "rr_depth": rr, "oidn": "fast" if oidn else "-",
+                         "rgb_stage_s": median(secs), "mae": float(mae), "rmse": float(rmse), "ssim": float(ssim)})
+            print(json.dumps(rows[-1]), flush=True)
     return rows
 
 
@@ -145,7 +179,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=8)
     ap.add_argument("--dask", action="store_true", help="also measure Dask scaling 1 -> 2 workers")
     ap.add_argument("--quality", action="store_true",
-                    help="only the denoising table: 8-bit error vs a 512-spp render at --height, spp 2/4/8/16")
+                    help="only the quality table: error vs a converged render at --height for QUALITY_CONFIGS")
     ap.add_argument("--json", default=None, help="write results here")
     args = ap.parse_args()
 
@@ -153,7 +187,9 @@ def main() -> None:
     from panosuncg.render.renderer import RenderSettings
 
     if args.quality:
-        print(json.dumps(denoise_quality(args.preset, args.height, [2, 4, 8, 16]), indent=2))
+        rows = quality_table(args.preset, args.height)
+        if args.json:
+            Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
         return
     dflt = RenderSettings()
     spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.oidn or dflt.denoise_quality

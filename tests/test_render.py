@@ -306,3 +306,23 @@ def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path,
     assert traj.frames_done(tmp_path / "bad", 1, r.settings.modalities)  # ...and it was finished
     assert not traj.frames_done(tmp_path / "bad", 2, r.settings.modalities)
     assert not list((tmp_path / "bad").rglob(".*"))  # no temporary files left
+
+
+def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch):
+    """A collection that frees a dropped renderer while Dr.Jit records a frozen kernel aborts
+    the process ("enqueue_host_func(): this function cannot be recorded"), so the kernels
+    run with the cyclic collector paused, and it is back on afterwards."""
+    import gc
+
+    from panosuncg.render import sensors
+
+    d, labels, _ = room
+    cls = sensors._registered[mitsuba().variant()]
+    seen: list[bool] = []
+    orig = cls.local_directions
+    monkeypatch.setattr(cls, "local_directions", lambda self, p: (seen.append(gc.isenabled()), orig(self, p))[1])
+    r = FrameRenderer(d, labels, RenderSettings(height=16, spp=2))
+    assert gc.isenabled()
+    r.render(random_poses(1, seed=4)[0], seed=0)
+    assert seen and not any(seen)  # traced (geometry and RGB) with the collector off
+    assert gc.isenabled()

@@ -19,6 +19,7 @@ Arrays are ``[H, W, ...]`` for equirect frames and ``[6, w, w, ...]`` for cubema
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -141,7 +142,12 @@ class Denoiser:
 
 class _MaybeFrozen:
     """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
-    cannot record some scenes, e.g. nested virtual calls through textured BSDFs)."""
+    cannot record some scenes, e.g. nested virtual calls through textured BSDFs).
+
+    Python's cyclic garbage collector is paused during the call: a collection that frees
+    another, dropped renderer's scene (its Python sensor keeps it in a reference cycle)
+    while Dr.Jit records a frozen function crashes the process (seen in the test suite).
+    """
 
     def __init__(self, fn, enabled: bool):
         import drjit as dr
@@ -150,12 +156,18 @@ class _MaybeFrozen:
         self.frozen = dr.freeze(fn) if enabled else None
 
     def __call__(self, *args):
-        if self.frozen is not None:
-            try:
-                return self.frozen(*args)
-            except RuntimeError:
-                self.frozen = None
-        return self.fn(*args)
+        was_enabled = gc.isenabled()
+        gc.disable()
+        try:
+            if self.frozen is not None:
+                try:
+                    return self.frozen(*args)
+                except RuntimeError:
+                    self.frozen = None
+            return self.fn(*args)
+        finally:
+            if was_enabled:
+                gc.enable()
 
     @property
     def n_recordings(self) -> int | None:

@@ -8,6 +8,7 @@ scene and its compiled kernels.
 
 from __future__ import annotations
 
+import gc
 import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -46,7 +47,8 @@ def get_renderer(scene_dir: str | os.PathLike, settings: RenderSettings, threads
     """The :class:`FrameRenderer` of ``scene_dir`` with ``settings``, loaded once per process."""
     key = (str(Path(scene_dir).resolve()), settings, threads)
     if key not in _CACHE:
-        _CACHE.clear()  # one scene at a time bounds a worker's memory
+        _CACHE.clear()  # one scene at a time bounds a worker's memory...
+        gc.collect()  # ...once the old scene's reference cycles are collected
         d, labels = scene_for_render(scene_dir)
         _CACHE[key] = FrameRenderer(d, labels, settings, threads=threads)
     return _CACHE[key]
