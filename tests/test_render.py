@@ -15,7 +15,7 @@ from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import linear_to_srgb8, read_depth_exr, read_normal_exr, read_png
 from panosuncg.geometry.cubemap import equi_to_cube_np, face_rays
 from panosuncg.geometry.equirect import equirect_rays
-from panosuncg.geometry.transforms import level_camera_rotation
+from panosuncg.geometry.poses import level_camera_rotation
 from panosuncg.render.mesh import box_room_mitsuba
 from panosuncg.render.renderer import (
     FrameRenderer,

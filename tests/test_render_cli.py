@@ -11,7 +11,7 @@ import trimesh
 from panosuncg.cli import main
 from panosuncg.fileio import read_depth_exr, read_png
 from panosuncg.geometry.equirect import equirect_rays
-from panosuncg.geometry.transforms import read_tum
+from panosuncg.geometry.poses import read_tum
 from panosuncg.scenes import generate_scene, load_preset, save_scene
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories, save_trajectory
 

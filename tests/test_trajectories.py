@@ -15,7 +15,7 @@ from trimesh.ray.ray_triangle import RayMeshIntersector
 
 from panosuncg.cli import main
 from panosuncg.errors import PanosuncgError
-from panosuncg.geometry.transforms import read_tum
+from panosuncg.geometry.poses import read_tum
 from panosuncg.trajectories import (
     TrajectoryConfig,
     load_trajectory,
@@ -408,7 +408,7 @@ def test_cli_plan_and_validate(tmp_path, two_rooms, capsys):
     assert code == 0 and "ok" in text
 
     # A user's TUM file through the wall: each bad frame reported, non-zero exit.
-    from panosuncg.geometry.transforms import write_tum
+    from panosuncg.geometry.poses import write_tum
 
     n = 21
     x = np.linspace(3.0, 5.0, n)
@@ -455,3 +455,15 @@ def test_short_frame_target_lowers_the_default_min_frames():
     assert TrajectoryConfig(frames=45).min_frames == 10
     with pytest.raises(ValueError, match="min_frames"):
         TrajectoryConfig(frames=6, min_frames=8)
+
+
+def test_trajectory_tools_and_tum_files_do_not_import_torch():
+    """The planner, the CLI and TUM I/O are numpy-only: torch's ~2 s import is not paid there."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import panosuncg.cli, panosuncg.cli.trajectory, panosuncg.trajectories; "
+            "from panosuncg.geometry import read_tum, write_tum, make_pose; "
+            "assert 'torch' not in sys.modules, 'torch was imported'; "
+            "from panosuncg.geometry import CubePad; assert 'torch' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

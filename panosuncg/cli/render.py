@@ -32,7 +32,7 @@ def command(scene_dir, traj_dir, out, height, spp, max_depth, rr_depth, cubemap,
         TimeRemainingColumn,
     )
 
-    from panosuncg.geometry.transforms import read_tum
+    from panosuncg.geometry.poses import read_tum
     from panosuncg.render.trajectory import render_trajectory
 
     settings = RenderSettings(

@@ -98,7 +98,7 @@ def validate(scene_dir, traj, clearance) -> None:
     Prints every violating frame with its index and clearance; exits 1 if there are any.
     """
     from panosuncg.fileio import read_json
-    from panosuncg.geometry.transforms import read_tum
+    from panosuncg.geometry.poses import read_tum
     from panosuncg.trajectories import TrajectoryConfig, validate_trajectory
     from panosuncg.trajectories._mesh import as_mesh
 

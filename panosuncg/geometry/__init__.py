@@ -2,58 +2,40 @@
 
 Conventions are SPEC sections 1-4: OpenCV camera frame, range depth, faces in the
 paper's order (back, down, front, left, right, up), poses T_ab mapping b to a.
+
+Names are imported from their submodule on first use (PEP 562), so numpy-only users
+(``from panosuncg.geometry import read_tum``: the renderer, the file tools) do not pay
+torch's ~2 s import.
 """
 
-from panosuncg.geometry.cubemap import (
-    FACES,
-    FRONT,
-    cube_pixel_weights,
-    cube_to_equi,
-    cube_to_equi_np,
-    equi_to_cube,
-    equi_to_cube_np,
-    face_rays,
-    face_rotations,
-    face_rotations_np,
-    rays_to_cube,
-    sample_cube,
-)
-from panosuncg.geometry.equirect import (
-    angles_to_pixels,
-    angles_to_rays,
-    cos_latitude_weights,
-    equirect_rays,
-    pixel_grid_angles,
-    pixels_to_angles,
-    rays_to_angles,
-    rays_to_pixels,
-    sample_equirect,
-)
-from panosuncg.geometry.padding import CubePad, cube_pad
-from panosuncg.geometry.projection import (
-    depth_to_points_cube,
-    depth_to_points_equi,
-    warp_cube,
-    warp_equi,
-)
-from panosuncg.geometry.transforms import (
-    axis_angle_to_matrix,
-    invert_pose,
-    invert_pose_np,
-    level_camera_rotation,
-    make_pose,
-    matrix_to_axis_angle,
-    matrix_to_pose_vec,
-    matrix_to_quaternion,
-    pose_vec_to_matrix,
-    poses_to_tum,
-    read_tum,
-    relative_pose,
-    relative_pose_np,
-    rotation_angle,
-    transform_points,
-    tum_to_poses,
-    write_tum,
-)
+from __future__ import annotations
 
-__all__ = [n for n in dir() if not n.startswith("_")]
+import importlib
+
+_EXPORTS = {
+    "cubemap": ("FACES", "FRONT", "cube_pixel_weights", "cube_to_equi", "cube_to_equi_np", "equi_to_cube",
+                "equi_to_cube_np", "face_rays", "face_rotations", "face_rotations_np", "rays_to_cube", "sample_cube"),
+    "equirect": ("angles_to_pixels", "angles_to_rays", "cos_latitude_weights", "equirect_rays", "pixel_grid_angles",
+                 "pixels_to_angles", "rays_to_angles", "rays_to_pixels", "sample_equirect"),
+    "padding": ("CubePad", "cube_pad"),
+    "projection": ("depth_to_points_cube", "depth_to_points_equi", "warp_cube", "warp_equi"),
+    "transforms": ("axis_angle_to_matrix", "invert_pose", "matrix_to_axis_angle", "matrix_to_pose_vec",
+                   "matrix_to_quaternion", "pose_vec_to_matrix", "relative_pose", "rotation_angle", "transform_points"),
+    "poses": ("invert_pose_np", "level_camera_rotation", "make_pose", "poses_to_tum", "read_tum", "relative_pose_np",
+              "tum_to_poses", "write_tum"),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -144,7 +144,7 @@ def render_trajectory(
     Returns:
         ``{path relative to out_dir: sha256}`` of the written frame files.
     """
-    from panosuncg.geometry.transforms import read_tum
+    from panosuncg.geometry.poses import read_tum
 
     _, poses = read_tum(Path(traj_dir) / "poses.txt")
     base = trajectory_seed(traj_dir) if seed is None else seed

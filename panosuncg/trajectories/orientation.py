@@ -11,7 +11,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation
 
-from panosuncg.geometry.transforms import level_camera_rotation, make_pose
+from panosuncg.geometry.poses import level_camera_rotation, make_pose
 from panosuncg.trajectories.config import TrajectoryConfig
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_json, write_json, write_text
-from panosuncg.geometry.transforms import read_tum, write_tum
+from panosuncg.geometry.poses import read_tum, write_tum
 from panosuncg.trajectories.noise import simulate_imu
 
 SCHEMA_VERSION = 1
