@@ -93,8 +93,10 @@ def mitsuba(variant: str | None = None) -> ModuleType:
                 raise PanosuncgError(INSTALL_HINT)
             mi.set_variant("llvm_ad_rgb")
     from panosuncg.render.sensors import register_sensors
+    from panosuncg.render.textures import register_textures
 
     register_sensors(mi)
+    register_textures(mi)
     return mi
 
 

@@ -326,3 +326,49 @@ def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch
     r.render(random_poses(1, seed=4)[0], seed=0)
     assert seen and not any(seen)  # traced (geometry and RGB) with the collector off
     assert gc.isenabled()
+
+
+def test_textured_emitters_light_the_scene_without_bias(monkeypatch):
+    """Light sampled from the textured window views (emitter sampling) equals the estimate
+    that never samples emitters (BSDF sampling only). Mitsuba's own UV-space sampling of
+    a bitmap emitter came out 1.2 % dark here; the area-sampled radiance is within 0.2 %."""
+    from panosuncg.scenes import generate_scene, load_preset, shape_labels, to_mitsuba
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    mi = mitsuba()
+    scene = generate_scene(0, load_preset("tiny"))
+    assert any(o.emission is not None and scene.materials[o.material].texture is not None for o in scene.objects)
+    T = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[1]
+
+    def mean_rgb(bsdf_only: bool) -> float:
+        with monkeypatch.context() as m:
+            if bsdf_only:  # emitters are never picked for next-event estimation...
+                load = mi.load_dict
+                m.setattr(mi, "load_dict", lambda dct, *a, **k: load(
+                    {**dct, "sampling_weight": 0.0} if isinstance(dct, dict) and dct.get("type") == "area" else dct, *a, **k))
+            d = to_mitsuba(scene)
+        if bsdf_only:  # ...only this black environment is (so the emitter pmf is defined)
+            d["no_light"] = {"type": "constant", "radiance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}}
+        else:
+            assert any("AreaSampledTexture" in str(e) for e in mi.load_dict(d).emitters())
+        s = RenderSettings(height=16, spp=4096, max_depth=2, denoise=False, modalities=("rgb",))
+        r = FrameRenderer(d, shape_labels(d), s, freeze=False)
+        return float(np.mean([r.rgb(T, seed).mean() for seed in (1, 2)]))
+
+    assert abs(mean_rgb(False) / mean_rgb(True) - 1) < 0.006
+
+
+def test_rgb_kernel_of_a_textured_scene_is_recorded_once():
+    """Textured BSDFs and textured emitters: the RGB kernel runs frozen (not re-traced)."""
+    from panosuncg.scenes import generate_scene, load_preset, shape_labels, to_mitsuba
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    scene = generate_scene(0, load_preset("tiny"))
+    poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=6, min_frames=5))[0].T_wc
+    d = to_mitsuba(scene)
+    r = FrameRenderer(d, shape_labels(d), RenderSettings(height=16, spp=2))
+    counts = []
+    for i, T in enumerate(poses[:5]):
+        r.render(T, i)
+        counts.append(r.recordings["rgb"])
+    assert counts[-1] is not None and counts[-1] == counts[-3]  # replayed, no new recordings

@@ -5,7 +5,7 @@ integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
 ``obj{instance:05d}_{semantic:03d}_{k}`` so :func:`shape_labels` can map a hit
 shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
 float32, converted from the sRGB albedo); area emitters for ceiling panels and
-window views; optionally a dim constant environment for rays that slip past a window
+window views (textured radiance sampled by area, :mod:`panosuncg.render.textures`); optionally a dim constant environment for rays that slip past a window
 view (off by default: every NEE sample spent on it inside a closed room is wasted).
 """
 
@@ -82,6 +82,7 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
         requested, ``"outside_env"``. The renderer adds ``sensor`` and ``integrator``.
     """
     from panosuncg._mitsuba import mitsuba
+    from panosuncg.render.textures import area_sampled
 
     mi = mitsuba()
     out: dict = {"type": "scene"}
@@ -99,8 +100,8 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
             out[key] = _mesh(mi, key, obj, bsdfs[obj.material])
             continue
         scale = np.asarray(obj.emission, dtype=np.float32)
-        if m.texture is not None:
-            radiance = _bitmap(mi, m.texture, scale=float(scale.mean()))
+        if m.texture is not None:  # sampled by area: unbiased, and recordable by dr.freeze
+            radiance = area_sampled(mi, _bitmap(mi, m.texture, scale=float(scale.mean())))
         else:
             radiance = {"type": "rgb", "value": [float(c) for c in scale]}
         emitter = mi.load_dict({"type": "area", "radiance": radiance})
