@@ -4,7 +4,7 @@ Poses are 4x4 homogeneous matrices. ``T_ab`` maps points from frame b to frame a
 so ``T_wc`` is camera-to-world and ``relative_pose(T_wa, T_wb) = T_wa^-1 T_wb = T_ab``.
 Functions are batched over leading dimensions and differentiable. The numpy
 counterparts and TUM trajectory files are in :mod:`panosuncg.geometry.poses`
-(no torch import, so the renderer and the file tools start fast).
+(no torch import, so the trajectory planner and the file tools start fast).
 """
 
 from __future__ import annotations
