@@ -142,7 +142,8 @@ class Denoiser:
 
 class _MaybeFrozen:
     """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
-    cannot record some scenes, e.g. nested virtual calls through textured BSDFs).
+    cannot record nested virtual calls, e.g. Mitsuba's UV-space sampling of a bitmap
+    emitter; panosuncg's own scenes avoid it, see :mod:`panosuncg.render.textures`).
 
     Python's cyclic garbage collector is paused during the call: a collection that frees
     another, dropped renderer's scene (its Python sensor keeps it in a reference cycle)

@@ -7,7 +7,7 @@ instead of by texture brightness in UV space (``Texture::sample_position`` follo
 ``Mesh::eval_parameterization``). Both are unbiased on paper; measured on our textured
 window views, the UV-space path is not:
 
-- it renders 1.5-2 % darker than an estimate that never samples emitters (BSDF
+- it renders 1.2-2.1 % darker than an estimate that never samples emitters (BSDF
   sampling only), which the area-sampled version matches (bench/RESULTS.md, tests);
 - ``eval_parameterization`` intersects a second, UV-space scene inside the emitter's
   virtual call, a nested call that ``dr.freeze`` cannot record, so every frame's RGB
