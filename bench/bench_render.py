@@ -6,8 +6,10 @@ Measures, on a generated scene and a planned trajectory:
   written to disk) and its parts, median over frames after two warm-up frames, both
   one frame at a time and as ``render_frames`` runs a trajectory (files written on a
   background thread while the next frame renders);
-- a bare ``mi.render`` of the same frame (same scene, sensor, path integrator and spp)
-  and the pipeline's overhead over it;
+- a bare ``mi.render`` of the same frame (same scene, sensor, path integrator and spp),
+  as a user calls it (traced every call) and under ``dr.freeze`` (as the pipeline runs
+  its kernels), each in a loop over the poses alternating with the pipelined loop, and
+  the pipeline's overhead over both;
 - peak resident memory of the process;
 - optionally (``--dask``) a small build with 1 and 2 Dask workers (frames/s);
 - the projected core-hours of the ``panosuncg`` preset from the measured frame time;
@@ -22,6 +24,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import tempfile
@@ -52,7 +55,7 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
     t0 = time.perf_counter()
     r = FrameRenderer(d, scenes.shape_labels(d), settings)
     load_s = time.perf_counter() - t0
-    mi = r.mi
+    mi, dr = r.mi, r.dr
     out = Path(tempfile.mkdtemp(prefix="bench_render_"))
     rows = []
 
@@ -75,14 +78,50 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
             timed(row, "oidn", lambda color=color, aux=aux: r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:]))
         rows.append(row)
     res = {k: median([row[k] for row in rows[2:]]) for k in rows[0]}
+
+    def per_frame(step) -> float:
+        """Median seconds between consecutive frames of a loop over all poses (after 2)."""
+        stamps = [time.perf_counter()]
+        for i, T in enumerate(poses):
+            step(i, T)
+            stamps.append(time.perf_counter())
+        return median(np.diff(stamps)[2:].tolist())
+
+    def bare(i, T):
+        r.sensor.set_pose(T)
+        np.asarray(mi.render(r.scene, seed=i, spp=spp), dtype=np.float32)
+
+    def frozen_kernel(scene, origin, rot, seed):
+        r.sensor.origin, r.sensor.rot = origin, rot
+        return mi.render(scene, seed=seed, spp=spp)
+
+    frozen = dr.freeze(frozen_kernel)
+
+    def bare_frozen(i, T):
+        r.sensor.set_pose(T)
+        gc.disable()  # as FrameRenderer does around frozen kernels
+        try:
+            np.asarray(frozen(r.scene, r.sensor.origin, r.sensor.rot, mi.UInt32(i)), dtype=np.float32)
+        finally:
+            gc.enable()
+
     # What a trajectory render or build chunk achieves: render_frames writes frame i on a
-    # background thread while frame i + 1 renders; seconds between finished frames.
-    stamps: list[float] = []
-    c0 = time.process_time()
-    render_frames(r, poses, out / "pipelined", range(len(poses)), 0, skip_existing=False,
-                  on_frame=lambda _i: stamps.append(time.perf_counter()))
-    res["pipelined_frame_s"] = median(np.diff(stamps)[2:].tolist())
-    res["pipelined_frame_cpu_s"] = (time.process_time() - c0) / len(poses)
+    # background thread while frame i + 1 renders; seconds between finished frames. The
+    # bare renders run in the same kind of loop, alternating with it (this VM drifts).
+    loops: dict[str, list[float]] = {"bare_loop": [], "bare_frozen_loop": [], "pipelined": []}
+    for _ in range(2):
+        loops["bare_loop"].append(per_frame(bare))
+        loops["bare_frozen_loop"].append(per_frame(bare_frozen))
+        c0, stamps = time.process_time(), [time.perf_counter()]
+        render_frames(r, poses, out / "pipelined", range(len(poses)), 0, skip_existing=False,
+                      on_frame=lambda _i, stamps=stamps: stamps.append(time.perf_counter()))
+        loops["pipelined"].append(median(np.diff(stamps)[2:].tolist()))
+        res["pipelined_frame_cpu_s"] = (time.process_time() - c0) / len(poses)
+    res.update({f"{k}_runs_s": v for k, v in loops.items()})
+    res["pipelined_frame_s"] = median(loops["pipelined"])
+    res["bare_loop_s"], res["bare_frozen_loop_s"] = median(loops["bare_loop"]), median(loops["bare_frozen_loop"])
+    res["pipelined_overhead_vs_bare"] = res["pipelined_frame_s"] / res["bare_loop_s"] - 1
+    res["pipelined_overhead_vs_bare_frozen"] = res["pipelined_frame_s"] / res["bare_frozen_loop_s"] - 1
     res["overhead_vs_bare"] = res["frame_total_s"] / res["bare_mi_render_s"] - 1
     res["overhead_vs_bare_cpu"] = res["frame_total_cpu_s"] / res["bare_mi_render_cpu_s"] - 1
     res.update(scene_load_s=load_s, first_frame_s=rows[0]["frame_total_s"], frozen_recordings=r.recordings,

@@ -76,9 +76,11 @@ def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
 
 
 def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray]) -> None:
-    """Write float32 channels (each [H, W]) to a ZIP-compressed scanline EXR, atomically.
+    """Write float32 channels to a ZIP-compressed scanline EXR, atomically.
 
-    Example: ``write_exr(p, {"Y": depth})`` or ``{"R": n[..., 0], "G": ..., "B": ...}``.
+    ``channels`` maps a name to [H, W], or "RGB" / "RGBA" to [H, W, 3 / 4] (stored as
+    channels R, G, B[, A] without copying them apart first).
+    Example: ``write_exr(p, {"Y": depth})`` or ``write_exr(p, {"RGB": normal})``.
     """
     import OpenEXR
 
@@ -114,7 +116,7 @@ def read_depth_exr(path: str | os.PathLike) -> np.ndarray:
 
 def write_normal_exr(path: str | os.PathLike, normal: np.ndarray) -> None:
     """Camera-frame unit normals [H, W, 3] -> EXR channels R, G, B."""
-    write_exr(path, {"R": normal[..., 0], "G": normal[..., 1], "B": normal[..., 2]})
+    write_exr(path, {"RGB": normal})
 
 
 def read_normal_exr(path: str | os.PathLike) -> np.ndarray:
@@ -126,19 +128,22 @@ def read_normal_exr(path: str | os.PathLike) -> np.ndarray:
 
 
 def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
-    """Write uint8 [H, W] / [H, W, 3] or uint16 [H, W] as PNG, atomically."""
-    from PIL import Image
+    """Write uint8 [H, W] / [H, W, 3] or uint16 [H, W] as PNG, atomically.
+
+    Encoded by libpng (imagecodecs) at zlib level 1 with one fixed row filter: Pillow
+    tries all five filters on every row, which took 42 ms of a 512x1024 RGB frame
+    against 20 ms here, at a 1 % smaller file (bench/RESULTS.md, "Writing the files").
+    """
+    import imagecodecs
 
     if image.dtype == np.uint16:
         if image.ndim != 2:
             raise ValueError("uint16 PNGs must be single channel [H, W]")
-        img = Image.fromarray(image)  # mode "I;16"
-    elif image.dtype == np.uint8:
-        img = Image.fromarray(image)
-    else:
+    elif image.dtype != np.uint8:
         raise ValueError(f"PNG needs uint8 or uint16, got {image.dtype}")
-    with atomic_path(path) as tmp:
-        img.save(tmp, format="PNG", compress_level=1)
+    # Label images are flat regions (UP compresses them best), colour rows are smooth (SUB).
+    flt = imagecodecs.PNG.FILTER.UP if image.dtype == np.uint16 else imagecodecs.PNG.FILTER.SUB
+    write_bytes(path, imagecodecs.png_encode(np.ascontiguousarray(image), level=1, filter=flt))
 
 
 def read_png(path: str | os.PathLike) -> np.ndarray:

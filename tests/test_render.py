@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
-from panosuncg.fileio import linear_to_srgb8, read_depth_exr, read_normal_exr, read_png
+from panosuncg.fileio import linear_to_srgb8, read_depth_exr, read_exr, read_normal_exr, read_png
 from panosuncg.geometry.cubemap import equi_to_cube_np, face_rays
 from panosuncg.geometry.equirect import equirect_rays
 from panosuncg.geometry.poses import level_camera_rotation
@@ -233,8 +233,24 @@ def test_write_frame_layout_and_dtypes(room, tmp_path, camera):
         lab = read_png(tmp_path / paths[key])
         assert lab.dtype == np.uint16
         np.testing.assert_array_equal(lab, lay(frame[key]))
-    assert (tmp_path / "rgb_linear/000003.exr").exists()
+    np.testing.assert_array_equal(rgb, lay(frame["rgb"]))
+    lin = read_exr(tmp_path / "rgb_linear/000003.exr")
+    np.testing.assert_array_equal(np.stack([lin[c] for c in "RGB"], -1), lay(frame["rgb_linear"]))
+    assert np.abs(frame["rgb"].astype(int) - linear_to_srgb8(frame["rgb_linear"])).max() <= 1
     assert not list(tmp_path.rglob(".*"))  # no temporary files left
+
+
+def test_srgb8_kernel_follows_the_srgb_curve(room):
+    """The renderer's Dr.Jit sRGB encoder agrees with the numpy reference (float32 pow
+    implementations may differ by one level exactly at a rounding boundary)."""
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=16, spp=1, denoise=False, modalities=("rgb",)))
+    x = np.concatenate([np.linspace(-0.5, 1.5, 3000), np.geomspace(1e-7, 1.0, 3000)]).astype(np.float32)
+    for a in (x.reshape(-1, 4, 3), x[::-1].reshape(-1, 2, 3)):
+        got, ref = r.srgb8(a), linear_to_srgb8(a)
+        assert got.dtype == np.uint8 and got.shape == a.shape
+        assert np.abs(got.astype(int) - ref).max() <= 1 and (got != ref).mean() < 1e-3
+    assert r.srgb8(np.array([[[-1.0, 0.0, 2.0]]], np.float32)).tolist() == [[[0, 0, 255]]]
 
 
 def test_settings_validation():

@@ -244,6 +244,7 @@ class FrameRenderer:
         self._geometry_fn = _MaybeFrozen(self._geometry_kernel, freeze)
         self._rgb_fn = _MaybeFrozen(self._rgb_kernel, freeze)
         self._guides_fn = _MaybeFrozen(self._guides_kernel, freeze)
+        self._srgb8_fn = _MaybeFrozen(self._srgb8_kernel, freeze)
 
         fh, fw = s.film_size
         idx = dr.arange(mi.UInt32, fh * fw)
@@ -266,7 +267,7 @@ class FrameRenderer:
         n = dr.select(dr.dot(n, d_local) > 0, -n, n)  # face the camera
         n = dr.select(valid, dr.normalize(n), 0.0)
         sid = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
-        return depth, n, sid
+        return depth, dr.ravel(n), sid  # normals interleaved [x0, y0, z0, x1, ...]
 
     def _rgb_kernel(self, scene, origin, rot, seed):
         self.sensor.origin, self.sensor.rot = origin, rot
@@ -280,7 +281,7 @@ class FrameRenderer:
     def recordings(self) -> dict[str, int | None]:
         """Times each frozen kernel was traced (stays constant after the first frames);
         None for a kernel that runs unfrozen."""
-        fns = {"geometry": self._geometry_fn, "rgb": self._rgb_fn, "guides": self._guides_fn}
+        fns = {"geometry": self._geometry_fn, "rgb": self._rgb_fn, "guides": self._guides_fn, "srgb8": self._srgb8_fn}
         return {k: f.n_recordings for k, f in fns.items()}
 
     def _image(self, a: np.ndarray) -> np.ndarray:
@@ -302,21 +303,35 @@ class FrameRenderer:
         sid = np.asarray(sid).astype(np.int64).reshape(fh, fw)
         out = {
             "depth": np.asarray(depth, dtype=np.float32).reshape(fh, fw),
-            "normal": np.asarray(n, dtype=np.float32).T.reshape(fh, fw, 3).copy(),
+            "normal": np.asarray(n, dtype=np.float32).reshape(fh, fw, 3),
             "semantic": self._sem[sid],
             "instance": self._inst[sid],
         }
         return {k: self._image(v) for k, v in out.items()}
 
-    def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
-        """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
+    def _linear_film(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
+        """Linear RGB float32 [fh, fw, 3] in film layout: path traced, denoised if enabled."""
         self.sensor.set_pose(T_wc)
         args = (self.scene, self.sensor.origin, self.sensor.rot, self.mi.UInt32(int(seed) % (1 << 32)))
         color = np.asarray(self._rgb_fn(*args), dtype=np.float32)
         if self.denoiser is not None:
             aux = np.asarray(self._guides_fn(args[0], self.guides, *args[1:]), dtype=np.float32)
             color = self.denoiser(color, np.clip(aux[..., 0:3], 0, 1), aux[..., 3:6])
-        return self._image(np.maximum(color, 0.0))
+        return np.maximum(color, 0.0)
+
+    def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
+        """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
+        return self._image(self._linear_film(T_wc, seed))
+
+    def _srgb8_kernel(self, linear):
+        dr, x = self.dr, self.dr.clip(linear, 0.0, 1.0)
+        s = dr.select(x <= 0.0031308, 12.92 * x, 1.055 * dr.power(x, 1 / 2.4) - 0.055)
+        return self.mi.TensorXu8(dr.round(s * 255.0))
+
+    def srgb8(self, linear: np.ndarray) -> np.ndarray:
+        """Linear float32 [..., 3] -> 8-bit sRGB, the curve of :func:`panosuncg.fileio.linear_to_srgb8`
+        run by Dr.Jit on all cores (2 ms for 512x1024 against 10-25 ms in numpy, measured)."""
+        return np.asarray(self._srgb8_fn(self.mi.TensorXf(np.ascontiguousarray(linear, dtype=np.float32))))
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
         """All requested modalities for one pose.
@@ -325,18 +340,16 @@ class FrameRenderer:
             ``{modality: array}`` (see module docstring); ``rgb`` is uint8 sRGB and,
             with ``rgb_exr``, ``rgb_linear`` is the float32 linear image.
         """
-        from panosuncg.fileio import linear_to_srgb8
-
         mods = self.settings.modalities
         out: dict[str, np.ndarray] = {}
         if any(m in GEOMETRY for m in mods):
             geo = self.geometry(T_wc)
             out.update({m: geo[m] for m in GEOMETRY if m in mods})
         if "rgb" in mods:
-            lin = self.rgb(T_wc, seed)
-            out["rgb"] = linear_to_srgb8(lin)
+            lin = self._linear_film(T_wc, seed)
+            out["rgb"] = self._image(self.srgb8(lin))
             if self.settings.rgb_exr:
-                out["rgb_linear"] = lin
+                out["rgb_linear"] = self._image(lin)
         return out
 
 
@@ -368,7 +381,7 @@ def write_frame(traj_dir, index: int, frame: Mapping[str, np.ndarray], cubemap: 
         elif m == "normal":
             write_normal_exr(p, a)
         elif m == "rgb_linear":
-            write_exr(p, {"R": a[..., 0], "G": a[..., 1], "B": a[..., 2]})
+            write_exr(p, {"RGB": a})
         else:
-            write_png(p, a.astype(np.uint16))
+            write_png(p, a.astype(np.uint16, copy=False))
     return paths
