@@ -131,8 +131,8 @@ def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
     """Write uint8 [H, W] / [H, W, 3] or uint16 [H, W] as PNG, atomically.
 
     Encoded by libpng (imagecodecs) at zlib level 1 with one fixed row filter: Pillow
-    tries all five filters on every row, which took 42 ms of a 512x1024 RGB frame
-    against 20 ms here, at a 1 % smaller file (bench/RESULTS.md, "Writing the files").
+    tries all five filters on every row and took ~1.8x as long for a 512x1024 RGB frame
+    at the same size (bench/bench_write.py; bench/RESULTS.md, "Writing the files").
     """
     import imagecodecs
 

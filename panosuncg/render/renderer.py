@@ -330,7 +330,7 @@ class FrameRenderer:
 
     def srgb8(self, linear: np.ndarray) -> np.ndarray:
         """Linear float32 [..., 3] -> 8-bit sRGB, the curve of :func:`panosuncg.fileio.linear_to_srgb8`
-        run by Dr.Jit on all cores (2 ms for 512x1024 against 10-25 ms in numpy, measured)."""
+        run by Dr.Jit on all cores (3 ms for 512x1024 against 17-30 ms in numpy, bench/bench_write.py)."""
         return np.asarray(self._srgb8_fn(self.mi.TensorXf(np.ascontiguousarray(linear, dtype=np.float32))))
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
