@@ -388,3 +388,17 @@ def test_rgb_kernel_of_a_textured_scene_is_recorded_once():
         r.render(T, i)
         counts.append(r.recordings["rgb"])
     assert counts[-1] is not None and counts[-1] == counts[-3]  # replayed, no new recordings
+
+
+def test_denoising_does_not_import_torch():
+    """pyoidn would import torch (~2 s per render process); the renderer hides it, and
+    torch still imports normally afterwards."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from panosuncg.render.renderer import Denoiser; "
+            "x = np.random.default_rng(0).random((8, 16, 3), dtype=np.float32); "
+            "y = Denoiser()(x, x, 2 * x - 1); assert y.shape == x.shape and np.isfinite(y).all(); "
+            "assert 'torch' not in sys.modules, 'torch was imported'; "
+            "import torch; assert torch.zeros(2).sum().item() == 0")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

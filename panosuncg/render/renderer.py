@@ -20,6 +20,7 @@ Arrays are ``[H, W, ...]`` for equirect frames and ``[6, w, w, ...]`` for cubema
 from __future__ import annotations
 
 import gc
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -92,6 +93,26 @@ class RenderSettings:
         return w, 6 * w
 
 
+def import_pyoidn():
+    """Import ``pyoidn`` without letting it import torch.
+
+    pyoidn imports torch whenever it is installed (~1.9 s, measured), only to accept torch
+    tensors, which panosuncg never passes (numpy buffers only). Hiding torch while pyoidn
+    loads saves that in every render process and Dask worker; torch imports normally
+    afterwards. If torch is loaded already there is nothing to save.
+    """
+    if "pyoidn" in sys.modules or "torch" in sys.modules:
+        import pyoidn
+
+        return pyoidn
+    sys.modules["torch"] = None  # `import torch` raises ImportError while this is set
+    try:
+        import pyoidn
+    finally:
+        del sys.modules["torch"]
+    return pyoidn
+
+
 class Denoiser:
     """Intel Open Image Denoise RT filter on the CPU, reused across frames.
 
@@ -105,8 +126,7 @@ class Denoiser:
     """
 
     def __init__(self, quality: str = "fast", threads: int | None = None):
-        import pyoidn
-
+        pyoidn = import_pyoidn()
         self._oidn = pyoidn
         self.device = pyoidn.Device()
         if threads:
