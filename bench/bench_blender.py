@@ -5,7 +5,7 @@ has three steps run by two interpreters::
 
     .venv/bin/python bench/bench_blender.py prepare --dir /tmp/bb --height 512 --spp 16
     /work/bpyenv/bin/python bench/bench_blender.py cycles --dir /tmp/bb
-    .venv/bin/python bench/bench_blender.py compare --dir /tmp/bb
+    .venv/bin/python bench/bench_blender.py compare --dir /tmp/bb [--retime]
 
 ``prepare`` generates the scene (``scene.glb``: glTF y-up, which Blender's importer
 converts back to our z-up world) and a pose, renders it with our pipeline's path tracer
@@ -13,7 +13,8 @@ converts back to our z-up world) and a pose, renders it with our pipeline's path
 plus Mitsuba renders at other sample counts for the equal-time noise comparison.
 ``cycles`` imports the glTF, gives emitters their radiance (``emission`` in the mesh
 extras), puts an equirectangular panoramic camera at the pose and times Cycles on the
-CPU with the same thread count. ``compare`` prints the throughput ratio and the noise
+CPU with the same thread count. ``compare`` prints the throughput ratio (with ``--retime``
+against the median of Mitsuba timed both before and after Cycles) and the noise
 (RMSE in 8-bit sRGB against each renderer's own high-sample reference) at equal time.
 Bounces: Mitsuba ``max_depth = d`` (d path segments) corresponds to Cycles
 ``max_bounces = d - 1``. Russian roulette: Cycles applies it from the first bounce by
@@ -38,10 +39,34 @@ def srgb8(x: np.ndarray) -> np.ndarray:
     return np.round(np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055) * 255)
 
 
+def time_mitsuba(scene_dict: dict, T: np.ndarray, height: int, spp: int, max_depth: int, rr_depth: int,
+                 runs: int = 3) -> tuple[list[float], list[float], np.ndarray]:
+    """Wall and CPU seconds of ``runs`` RGB renders once the frozen kernel replays, and the last image."""
+    from panosuncg import scenes
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+
+    r = FrameRenderer(scene_dict, scenes.shape_labels(scene_dict), RenderSettings(
+        height=height, spp=spp, max_depth=max_depth, rr_depth=rr_depth, denoise=False, modalities=("rgb",)))
+    r.rgb(T, 0)  # warm-up: trace and compile
+    for k in range(4):  # dr.freeze records again on the next calls with new seeds (inputs become opaque)
+        n = r.recordings["rgb"]
+        r.rgb(T, 1000 + k)
+        if r.recordings["rgb"] == n:
+            break
+    times, cpu = [], []
+    for i in range(runs):
+        t, c = time.perf_counter(), time.process_time()
+        img = r.rgb(T, i + 1)
+        times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return times, cpu, img
+
+
 def prepare(args) -> None:
     import drjit as dr
 
     from panosuncg import scenes
+    from panosuncg._mitsuba import mitsuba
     from panosuncg.render.renderer import FrameRenderer, RenderSettings
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
@@ -52,27 +77,17 @@ def prepare(args) -> None:
     scenes.save_scene(scene, out / "scene")
     T = plan_trajectories(scene, 1, args.seed, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
     d = scenes.to_mitsuba(scene)
-    r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.spp, max_depth=args.max_depth,
-                                                               rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
-    r.rgb(T, 0)  # warm-up: trace and compile
-    times, cpu = [], []
-    for i in range(3):
-        t, c = time.perf_counter(), time.process_time()
-        img = r.rgb(T, i + 1)
-        times.append(time.perf_counter() - t)
-        cpu.append(time.process_time() - c)
+    times, cpu, img = time_mitsuba(d, T, args.height, args.spp, args.max_depth, args.rr_depth)
     np.save(out / "mitsuba.npy", img)
     noise = {}
     for spp in args.noise_spp:
-        rr = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=spp, max_depth=args.max_depth,
-                                                                    rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
-        rr.rgb(T, 0)
-        t = time.perf_counter()
-        np.save(out / f"mitsuba_spp{spp}.npy", rr.rgb(T, 7))
-        noise[spp] = time.perf_counter() - t
+        t_spp, _, img_spp = time_mitsuba(d, T, args.height, spp, args.max_depth, args.rr_depth, runs=1)
+        np.save(out / f"mitsuba_spp{spp}.npy", img_spp)
+        noise[spp] = t_spp[0]
     meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth, "rr_depth": args.rr_depth,
-            "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_noise_s": noise,
-            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": r.mi.variant()}
+            "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_s_runs": times,
+            "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_noise_s": noise,
+            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant()}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
                                                                  max_depth=args.max_depth, rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
     np.save(out / "mitsuba_ref.npy", ref.rgb(T, 99))
@@ -169,7 +184,17 @@ def compare(args) -> None:
     out = Path(args.dir)
     meta = json.loads((out / "meta.json").read_text())
     cyc = json.loads((out / "cycles.json").read_text())
-    t_m, t_c = meta["mitsuba_s"], float(np.median(cyc["cycles_s"]))
+    t_c = float(np.median(cyc["cycles_s"]))
+    timed = {"before_cycles": meta.get("mitsuba_s_runs", [meta["mitsuba_s"]])}
+    if args.retime:  # this VM's speed drifts over the minutes Cycles takes: time ours again
+        import drjit as dr
+
+        from panosuncg.render.trajectory import scene_for_render
+
+        dr.set_thread_count(meta["threads"])
+        timed["after_cycles"] = time_mitsuba(scene_for_render(out / "scene")[0], np.asarray(meta["T_wc"]), meta["height"],
+                                             meta["spp"], meta["max_depth"], meta["rr_depth"])[0]
+    t_m = float(np.median(sum(timed.values(), [])))
     rm, rc = np.load(out / "mitsuba_ref.npy"), _read_exr(out / "cycles_ref.exr")
 
     def rmse(a, ref):
@@ -182,7 +207,8 @@ def compare(args) -> None:
     side = np.concatenate([srgb8(np.load(out / "mitsuba.npy")), srgb8(_read_exr(out / "cycles.exr"))], 0)
     Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
-           "rr_depth": meta.get("rr_depth"), "threads": meta["threads"], "mitsuba_s": t_m, "cycles_s": t_c, "speedup": t_c / t_m,
+           "rr_depth": meta.get("rr_depth"), "threads": meta["threads"], "mitsuba_s": t_m, "mitsuba_s_runs": timed,
+           "cycles_s": t_c, "cycles_s_runs": cyc["cycles_s"], "speedup": t_c / t_m,
            "mitsuba_cpu_s": meta["mitsuba_cpu_s"], "cycles_cpu_s": float(np.median(cyc["cycles_cpu_s"])),
            "speedup_cpu": float(np.median(cyc["cycles_cpu_s"])) / meta["mitsuba_cpu_s"],
            "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise}
@@ -208,6 +234,9 @@ def main() -> None:
         q.add_argument("--dir", required=True)
         if name == "cycles":
             q.add_argument("--orientation-only", action="store_true", help="only the 1-spp warm-up render")
+        if name == "compare":
+            q.add_argument("--retime", action="store_true",
+                           help="time Mitsuba again after Cycles; the ratio uses the median of all its runs")
     args = ap.parse_args()
     {"prepare": prepare, "cycles": cycles, "compare": compare}[args.step](args)
 
