@@ -86,7 +86,7 @@ def prepare(args) -> None:
         noise[spp] = t_spp[0]
     meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth, "rr_depth": args.rr_depth,
             "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_s_runs": times,
-            "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_noise_s": noise,
+            "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_cpu_s_runs": cpu, "mitsuba_noise_s": noise,
             "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant()}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
                                                                  max_depth=args.max_depth, rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
@@ -186,15 +186,18 @@ def compare(args) -> None:
     cyc = json.loads((out / "cycles.json").read_text())
     t_c = float(np.median(cyc["cycles_s"]))
     timed = {"before_cycles": meta.get("mitsuba_s_runs", [meta["mitsuba_s"]])}
+    timed_cpu = {"before_cycles": meta.get("mitsuba_cpu_s_runs", [meta["mitsuba_cpu_s"]])}
     if args.retime:  # this VM's speed drifts over the minutes Cycles takes: time ours again
         import drjit as dr
 
         from panosuncg.render.trajectory import scene_for_render
 
         dr.set_thread_count(meta["threads"])
-        timed["after_cycles"] = time_mitsuba(scene_for_render(out / "scene")[0], np.asarray(meta["T_wc"]), meta["height"],
-                                             meta["spp"], meta["max_depth"], meta["rr_depth"])[0]
+        timed["after_cycles"], timed_cpu["after_cycles"], _ = time_mitsuba(
+            scene_for_render(out / "scene")[0], np.asarray(meta["T_wc"]), meta["height"], meta["spp"],
+            meta["max_depth"], meta["rr_depth"])
     t_m = float(np.median(sum(timed.values(), [])))
+    c_m, c_c = float(np.median(sum(timed_cpu.values(), []))), float(np.median(cyc["cycles_cpu_s"]))
     rm, rc = np.load(out / "mitsuba_ref.npy"), _read_exr(out / "cycles_ref.exr")
 
     def rmse(a, ref):
@@ -209,8 +212,7 @@ def compare(args) -> None:
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
            "rr_depth": meta.get("rr_depth"), "threads": meta["threads"], "mitsuba_s": t_m, "mitsuba_s_runs": timed,
            "cycles_s": t_c, "cycles_s_runs": cyc["cycles_s"], "speedup": t_c / t_m,
-           "mitsuba_cpu_s": meta["mitsuba_cpu_s"], "cycles_cpu_s": float(np.median(cyc["cycles_cpu_s"])),
-           "speedup_cpu": float(np.median(cyc["cycles_cpu_s"])) / meta["mitsuba_cpu_s"],
+           "mitsuba_cpu_s": c_m, "cycles_cpu_s": c_c, "speedup_cpu": c_c / c_m,
            "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise}
     print(json.dumps(res, indent=2))
     (out / "compare.json").write_text(json.dumps(res, indent=2))
