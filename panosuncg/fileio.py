@@ -130,9 +130,10 @@ def read_normal_exr(path: str | os.PathLike) -> np.ndarray:
 def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
     """Write uint8 [H, W] / [H, W, 3] or uint16 [H, W] as PNG, atomically.
 
-    Encoded by libpng (imagecodecs) at zlib level 1 with one fixed row filter: Pillow
-    tries all five filters on every row and took ~1.8x as long for a 512x1024 RGB frame
-    at the same size (bench/bench_write.py; bench/RESULTS.md, "Writing the files").
+    Encoded by libpng (imagecodecs) at zlib level 1 with one fixed row filter and zlib's
+    run-length strategy: Pillow, which tries all five filters on every row, took ~2x as
+    long for a 512x1024 RGB frame at a slightly larger size (bench/bench_write.py;
+    bench/RESULTS.md, "Writing the files").
     """
     import imagecodecs
 
@@ -141,9 +142,11 @@ def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
             raise ValueError("uint16 PNGs must be single channel [H, W]")
     elif image.dtype != np.uint8:
         raise ValueError(f"PNG needs uint8 or uint16, got {image.dtype}")
-    # Label images are flat regions (UP compresses them best), colour rows are smooth (SUB).
+    # Label images are flat regions (UP compresses them best), colour rows are smooth (SUB);
+    # after either filter, run-length matching alone is as small as full LZ77 and faster.
     flt = imagecodecs.PNG.FILTER.UP if image.dtype == np.uint16 else imagecodecs.PNG.FILTER.SUB
-    write_bytes(path, imagecodecs.png_encode(np.ascontiguousarray(image), level=1, filter=flt))
+    write_bytes(path, imagecodecs.png_encode(np.ascontiguousarray(image), level=1, filter=flt,
+                                             strategy=imagecodecs.PNG.STRATEGY.RLE))
 
 
 def read_png(path: str | os.PathLike) -> np.ndarray:
