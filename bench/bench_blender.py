@@ -219,6 +219,8 @@ def compare(args) -> None:
 
 
 def main() -> None:
+    from panosuncg.render.renderer import RenderSettings
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="step", required=True)
     p = sub.add_parser("prepare")
@@ -226,8 +228,10 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--height", type=int, default=512)
     p.add_argument("--spp", type=int, default=16)
-    p.add_argument("--max-depth", type=int, default=4)
-    p.add_argument("--rr-depth", type=int, default=5, help="Mitsuba rr_depth (1 = Russian roulette like Cycles)")
+    dflt = RenderSettings()
+    p.add_argument("--max-depth", type=int, default=dflt.max_depth, help="path segments (default: the renderer's)")
+    p.add_argument("--rr-depth", type=int, default=dflt.rr_depth,
+                   help="Mitsuba rr_depth (default: the renderer's, 1 = Russian roulette like Cycles)")
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     p.add_argument("--ref-spp", type=int, default=256)
     p.add_argument("--noise-spp", type=int, nargs="+", default=[4, 16, 64])
