@@ -99,7 +99,9 @@ def import_pyoidn():
     pyoidn imports torch whenever it is installed (~1.9 s, measured), only to accept torch
     tensors, which panosuncg never passes (numpy buffers only). Hiding torch while pyoidn
     loads saves that in every render process and Dask worker; torch imports normally
-    afterwards. If torch is loaded already there is nothing to save.
+    afterwards. If torch is loaded already there is nothing to save. (Another thread that
+    imports torch for the first time during these ~60 ms would get an ImportError;
+    panosuncg's render and build tasks never import torch.)
     """
     if "pyoidn" in sys.modules or "torch" in sys.modules:
         import pyoidn
