@@ -4,8 +4,8 @@ Conventions are SPEC sections 1-4: OpenCV camera frame, range depth, faces in th
 paper's order (back, down, front, left, right, up), poses T_ab mapping b to a.
 
 Names are imported from their submodule on first use (PEP 562), so numpy-only users
-(``from panosuncg.geometry import read_tum``: the trajectory planner, the file tools, the renderer) do
-not pay torch's ~2 s import.
+(``from panosuncg.geometry import read_tum``: the trajectory planner, the file tools,
+the renderer) do not pay torch's ~2 s import.
 """
 
 from __future__ import annotations

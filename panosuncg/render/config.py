@@ -76,7 +76,7 @@ _DEFAULT = RenderSettings()
 class RenderSection(_Strict):
     """Passes and quality; see :class:`panosuncg.render.renderer.RenderSettings`."""
 
-    height: Annotated[int, Field(ge=2, multiple_of=2)] = 512
+    height: Annotated[int, Field(ge=2, multiple_of=2)] = _DEFAULT.height
     camera: Literal["equirect", "cubemap"] = "equirect"
     spp: Annotated[int, Field(ge=1)] = _DEFAULT.spp
     max_depth: Annotated[int, Field(ge=1)] = _DEFAULT.max_depth

@@ -110,21 +110,21 @@ def render_frames(
             hashes[rel] = sha256_file(out_dir / rel)
         return i
 
+    def wait(pending) -> None:
+        if pending is not None:
+            done = pending.result()
+            if on_frame is not None:
+                on_frame(done)
+
     with ThreadPoolExecutor(1, thread_name_prefix="panosuncg-writer") as writer:
         pending = None
         for i in indices:
             frame = None
             if not (skip_existing and frames_done(out_dir, i, mods)):
                 frame = renderer.render(poses[i], frame_seed(base_seed, i))
-            if pending is not None:
-                done = pending.result()
-                if on_frame is not None:
-                    on_frame(done)
+            wait(pending)
             pending = writer.submit(finish, i, frame)
-        if pending is not None:
-            done = pending.result()
-            if on_frame is not None:
-                on_frame(done)
+        wait(pending)
     return hashes
 
 

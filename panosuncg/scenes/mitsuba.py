@@ -5,8 +5,9 @@ integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
 ``obj{instance:05d}_{semantic:03d}_{k}`` so :func:`shape_labels` can map a hit
 shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
 float32, converted from the sRGB albedo); area emitters for ceiling panels and
-window views (textured radiance sampled by area, :mod:`panosuncg.render.textures`); optionally a dim constant environment for rays that slip past a window
-view (off by default: every NEE sample spent on it inside a closed room is wasted).
+window views (textured radiance sampled by area, :mod:`panosuncg.render.textures`);
+optionally a dim constant environment for rays that slip past a window view (off by
+default: every NEE sample spent on it inside a closed room is wasted).
 """
 
 from __future__ import annotations
