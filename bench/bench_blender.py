@@ -17,10 +17,12 @@ CPU with the same thread count. ``compare`` prints the throughput ratio (with ``
 against the median of Mitsuba timed both before and after Cycles) and the noise
 (RMSE in 8-bit sRGB against each renderer's own high-sample reference) at equal time.
 Bounces: Mitsuba ``max_depth = d`` (d path segments) corresponds to Cycles
-``max_bounces = d - 1``. Russian roulette: Cycles applies it from the first bounce by
-default (``min_light_bounces = 0``, set explicitly below); Mitsuba's ``rr_depth = 1`` is
-the same choice, ``rr_depth > d`` turns it off on our side only. Never a test: a peer
-comparison only.
+``max_bounces = d - 1``. Russian roulette: Mitsuba's ``rr_depth = r`` (roulette on the rays
+leaving the r-th surface hit and later) is Cycles ``min_light_bounces = r - 1`` (its
+default 0 = our ``rr_depth = 1``); ``rr_depth >= d`` turns it off on both sides, so that
+both trace exactly the same path lengths (the two roulettes differ: Cycles continues with
+probability sqrt(throughput), Mitsuba with throughput, so with roulette on Cycles traces
+longer paths per sample). Never a test: a peer comparison only.
 """
 
 from __future__ import annotations
@@ -70,6 +72,9 @@ def prepare(args) -> None:
     from panosuncg.render.renderer import FrameRenderer, RenderSettings
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
+    dflt = RenderSettings()  # imported here: the `cycles` step runs in Blender's environment
+    args.max_depth = dflt.max_depth if args.max_depth is None else args.max_depth
+    args.rr_depth = dflt.rr_depth if args.rr_depth is None else args.rr_depth
     out = Path(args.dir)
     out.mkdir(parents=True, exist_ok=True)
     dr.set_thread_count(args.threads)
@@ -142,7 +147,7 @@ def cycles(args) -> None:
     sc.cycles.max_bounces = bounces
     sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = bounces
     sc.cycles.transparent_max_bounces = bounces
-    sc.cycles.min_light_bounces = 0  # Russian roulette from the first bounce (Cycles' default)
+    sc.cycles.min_light_bounces = min(max(meta["rr_depth"] - 1, 0), bounces)  # see the module docstring
     sc.cycles.caustics_reflective = sc.cycles.caustics_refractive = True
     sc.cycles.sample_clamp_indirect = 0.0
     sc.render.image_settings.file_format = "OPEN_EXR"
@@ -219,8 +224,6 @@ def compare(args) -> None:
 
 
 def main() -> None:
-    from panosuncg.render.renderer import RenderSettings
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="step", required=True)
     p = sub.add_parser("prepare")
@@ -228,10 +231,9 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--height", type=int, default=512)
     p.add_argument("--spp", type=int, default=16)
-    dflt = RenderSettings()
-    p.add_argument("--max-depth", type=int, default=dflt.max_depth, help="path segments (default: the renderer's)")
-    p.add_argument("--rr-depth", type=int, default=dflt.rr_depth,
-                   help="Mitsuba rr_depth (default: the renderer's, 1 = Russian roulette like Cycles)")
+    p.add_argument("--max-depth", type=int, help="path segments (default: the renderer's)")
+    p.add_argument("--rr-depth", type=int,
+                   help="Mitsuba rr_depth (default: the renderer's, 1 = Russian roulette like Cycles' default)")
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     p.add_argument("--ref-spp", type=int, default=256)
     p.add_argument("--noise-spp", type=int, nargs="+", default=[4, 16, 64])
