@@ -14,8 +14,10 @@ plus Mitsuba renders at other sample counts for the equal-time noise comparison.
 ``cycles`` imports the glTF, gives emitters their radiance (``emission`` in the mesh
 extras), puts an equirectangular panoramic camera at the pose and times Cycles on the
 CPU with the same thread count. ``compare`` prints the throughput ratio (with ``--retime``
-against the median of Mitsuba timed both before and after Cycles) and the noise
-(RMSE in 8-bit sRGB against each renderer's own high-sample reference) at equal time.
+against the median of Mitsuba timed both before and after Cycles), the noise (RMSE in
+8-bit sRGB against each renderer's own high-sample reference) at each sample count, and
+the ratio at equal noise (Mitsuba's noise scaled as 1/sqrt(spp) to Cycles' at its highest
+sample count).
 Bounces: Mitsuba ``max_depth = d`` (d path segments) corresponds to Cycles
 ``max_bounces = d - 1``. Russian roulette: Mitsuba's ``rr_depth = r`` (roulette on the rays
 leaving the r-th surface hit and later) is Cycles ``min_light_bounces = r - 1`` (its
@@ -212,13 +214,21 @@ def compare(args) -> None:
                          for spp, s in meta["mitsuba_noise_s"].items()},
              "cycles": {spp: {"s": s, "rmse_srgb8": rmse(_read_exr(out / f"cycles_spp{spp}.exr"), rc)}
                         for spp, s in cyc["cycles_noise_s"].items()}}
+    # Equal noise: Mitsuba's sample count for Cycles' noise at its highest count, scaling
+    # Mitsuba's RMSE at its highest count as 1/sqrt(spp), and the time that would take.
+    (s_m, n_m), (s_c, n_c) = (max(noise[k].items(), key=lambda kv: int(kv[0])) for k in ("mitsuba", "cycles"))
+    spp_eq = int(s_m) * (n_m["rmse_srgb8"] / n_c["rmse_srgb8"]) ** 2
+    t_eq = n_m["s"] * spp_eq / int(s_m)
+    equal_noise = {"cycles_spp": int(s_c), "cycles_s": n_c["s"], "mitsuba_spp": spp_eq, "mitsuba_s": t_eq,
+                   "speedup": n_c["s"] / t_eq}
     side = np.concatenate([srgb8(np.load(out / "mitsuba.npy")), srgb8(_read_exr(out / "cycles.exr"))], 0)
     Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
            "rr_depth": meta.get("rr_depth"), "threads": meta["threads"], "mitsuba_s": t_m, "mitsuba_s_runs": timed,
            "cycles_s": t_c, "cycles_s_runs": cyc["cycles_s"], "speedup": t_c / t_m,
            "mitsuba_cpu_s": c_m, "cycles_cpu_s": c_c, "speedup_cpu": c_c / c_m,
-           "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise}
+           "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise,
+           "equal_noise": equal_noise}
     print(json.dumps(res, indent=2))
     (out / "compare.json").write_text(json.dumps(res, indent=2))
 
