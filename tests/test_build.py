@@ -122,9 +122,21 @@ def test_dask_build_matches_serial_build(reference, tmp_path):
     """Two workers on an embedded LocalCluster give the same manifest as the in-process build."""
     cfg_path, ref = reference
     out = tmp_path / "dask"
-    report = build(load_build_config(cfg_path), out, workers=2)
+    report = build(load_build_config(cfg_path), out, workers=2, memory_limit="3GiB")
     assert manifest_bytes(out) == manifest_bytes(ref)
     assert 1 <= len(report.peak_rss_mib) <= 2 and all(v > 0 for v in report.peak_rss_mib.values())  # per worker pid
+    assert report.memory_limit_mib == 3072  # the limit reached the workers
+    assert max(report.peak_rss_mib.values()) < report.memory_limit_mib
+
+
+def test_memory_limit_is_checked_before_anything_is_written(reference, tmp_path):
+    cfg = load_build_config(reference[0])
+    for kwargs, match in [({"memory_limit": "lots"}, "not a size"), ({"memory_limit": "0"}, "not a size"),
+                          ({"memory_limit": "2GiB", "workers": 0}, "LocalCluster only"),
+                          ({"memory_limit": "2GiB", "scheduler": "tcp://127.0.0.1:1"}, "LocalCluster only")]:
+        with pytest.raises(PanosuncgError, match=match):
+            build(cfg, tmp_path / "out", **kwargs)
+        assert not (tmp_path / "out").exists()
 
 
 def test_existing_output_needs_resume_and_same_config(reference, tmp_path):

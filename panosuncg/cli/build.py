@@ -14,7 +14,11 @@ import click
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run on an existing Dask cluster, e.g. tcp://host:8786 (workers must see --out).")
 @click.option("--threads", type=click.IntRange(1), default=None, help="Dr.Jit threads per worker (default: cores / workers).")
-def command(config: str, out: str, resume: bool, workers: int | None, scheduler: str | None, threads: int | None) -> None:
+@click.option("--memory-limit", default=None, metavar="SIZE",
+              help="Memory limit per local worker, e.g. 4GiB (default: the machine's memory / workers); "
+                   "a worker past it is restarted and its task retried.")
+def command(config: str, out: str, resume: bool, workers: int | None, scheduler: str | None, threads: int | None,
+            memory_limit: str | None) -> None:
     """Build a dataset from CONFIG: a preset name (tiny, small, panosuncg) or a TOML file."""
     from rich.progress import (
         BarColumn,
@@ -46,12 +50,14 @@ def command(config: str, out: str, resume: bool, workers: int | None, scheduler:
 
     try:
         report = build(cfg, out, resume=resume, workers=workers, scheduler=scheduler, threads=threads,
-                       on_progress=progress)
+                       on_progress=progress, memory_limit=memory_limit)
     finally:
-        bar.stop()
+        if bar.live.is_started:
+            bar.stop()
     peak = max(report.peak_rss_mib.values(), default=0.0)
+    limit = f" of a {report.memory_limit_mib:.0f} MiB limit" if report.memory_limit_mib else ""
     click.echo(f"built {cfg.name!r}: {report.frames} frames in {report.seconds:.1f} s "
-               f"(peak worker memory {peak:.0f} MiB) -> {report.out}")
+               f"(peak worker memory {peak:.0f} MiB{limit}) -> {report.out}")
 
 
 COMMANDS = [command]

@@ -185,6 +185,9 @@ class _SerialRunner:
                 err = exc
         return key, None, err
 
+    def memory_limits(self) -> list[int]:
+        return []
+
     def close(self) -> None:
         pass
 
@@ -213,6 +216,11 @@ class _DaskRunner:
             return fut.key, None, fut.exception()
         return fut.key, fut.result(), None
 
+    def memory_limits(self) -> list[int]:
+        """Each worker's memory limit in bytes (0 or absent = unlimited ones are left out)."""
+        workers = self.client.scheduler_info().get("workers", {}).values()
+        return [int(w["memory_limit"]) for w in workers if w.get("memory_limit")]
+
     def close(self) -> None:
         self.client.close()
         if self.cluster is not None:
@@ -225,8 +233,32 @@ def default_workers(cores: int | None = None) -> int:
     return max(1, cores // 2)
 
 
-def _make_runner(workers: int | None, scheduler: str | None, retries: int, threads: int | None):
-    """(runner, Dr.Jit threads per task)."""
+def parse_memory_limit(limit: str) -> int:
+    """``"4GiB"``, ``"1.5 GB"``, ``"800MB"`` ... -> bytes (> 0); PanosuncgError otherwise."""
+    from dask.utils import parse_bytes
+
+    try:
+        n = parse_bytes(str(limit))
+    except (ValueError, TypeError):
+        n = 0
+    if n <= 0:
+        raise PanosuncgError(f"memory limit {limit!r} is not a size like 4GiB or 800MB")
+    return n
+
+
+def _worker_memory_limit(memory_limit: str | None, workers: int | None, scheduler: str | None) -> int | None:
+    """Bytes for the LocalCluster's workers, validated before anything is written."""
+    if memory_limit is None:
+        return None
+    if scheduler is not None or workers == 0:
+        raise PanosuncgError("--memory-limit applies to the embedded LocalCluster only: set it where the "
+                             "cluster's workers start (dask worker --memory-limit), or drop --workers 0")
+    return parse_memory_limit(memory_limit)
+
+
+def _make_runner(workers: int | None, scheduler: str | None, retries: int, threads: int | None,
+                 memory_limit: int | None = None):
+    """(runner, Dr.Jit threads per task); ``memory_limit`` in bytes per local worker."""
     cores = os.cpu_count() or 1
     if scheduler is None and workers == 0:
         return _SerialRunner(retries, threads), threads
@@ -243,12 +275,21 @@ def _make_runner(workers: int | None, scheduler: str | None, retries: int, threa
     per = threads or max(1, cores // n)
     env = {k: str(per) for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
     with dask.config.set({"distributed.nanny.pre-spawn-environ": env, "distributed.worker.daemon": False}):
+        # memory_limit: Dask's nanny restarts a worker that grows past it and the task is
+        # retried; "auto" is the machine's memory divided among the workers.
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=40)
+                               silence_logs=40, memory_limit=memory_limit or "auto")
     return _DaskRunner(Client(cluster), retries, cluster), per
 
 
 # ---------------------------------------------------------------- driver
+
+
+def _describe_failure(err: BaseException) -> str:
+    if type(err).__name__ == "KilledWorker":  # Dask's text is a paragraph; say what it means here
+        return ("KilledWorker: its worker process died on every try (over the memory limit? "
+                "see --memory-limit)")
+    return f"{type(err).__name__}: {err}"
 
 
 @dataclass
@@ -260,6 +301,7 @@ class BuildReport:
     seconds: float = 0.0
     failures: list[str] = field(default_factory=list)
     peak_rss_mib: dict[int, float] = field(default_factory=dict)  # per worker pid
+    memory_limit_mib: float | None = None  # smallest worker limit (Dask runs), None if unlimited
 
 
 def resolved_config(cfg: BuildConfig) -> dict:
@@ -300,6 +342,7 @@ def build(
     scheduler: str | None = None,
     threads: int | None = None,
     on_progress: Callable[[int, int], None] | None = None,
+    memory_limit: str | None = None,
 ) -> BuildReport:
     """Build (or with ``resume`` finish) the dataset of ``config`` in ``out``.
 
@@ -308,6 +351,9 @@ def build(
         scheduler: address of an existing Dask scheduler (overrides ``workers``).
         threads: Dr.Jit threads per worker (default: cores // workers; all cores if serial).
         on_progress: called with ``(frames done, frames expected)`` as chunks finish.
+        memory_limit: per-worker memory limit of the embedded LocalCluster ("4GiB"; default:
+            the machine's memory divided among the workers). A worker past it is restarted
+            and its task retried (``compute.retries``).
     Returns:
         A :class:`BuildReport`.
     Raises:
@@ -317,6 +363,7 @@ def build(
     from panosuncg.scenes.classes import class_table
 
     out = Path(out).resolve()
+    limit = _worker_memory_limit(memory_limit, workers, scheduler)
     t0 = time.perf_counter()
     _prepare(out, config, resume)
     conf = config.model_dump(mode="json")
@@ -329,7 +376,9 @@ def build(
         files[f"splits/{name}.txt"] = sha256_file(p)
 
     report = BuildReport(out)
-    runner, per_task_threads = _make_runner(workers, scheduler, config.compute.retries, threads)
+    runner, per_task_threads = _make_runner(workers, scheduler, config.compute.retries, threads, limit)
+    limits = runner.memory_limits()
+    report.memory_limit_mib = min(limits) / 2**20 if limits else None
     seeds = dict(config.scene_ids())
     scenes_meta = {sid: {"seed": seed, "split": split_of[sid], "trajectories": []} for sid, seed in seeds.items()}
     traj_meta: dict[str, dict] = {}
@@ -343,7 +392,7 @@ def build(
         while runner:
             key, result, err = runner.next_done()
             if err is not None:
-                report.failures.append(f"{key}: {type(err).__name__}: {err}")
+                report.failures.append(f"{key}: {_describe_failure(err)}")
                 continue
             files.update(result["files"])
             pid = result["pid"]
