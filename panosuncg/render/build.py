@@ -217,7 +217,7 @@ class _DaskRunner:
         return fut.key, fut.result(), None
 
     def memory_limits(self) -> list[int]:
-        """Each worker's memory limit in bytes (0 or absent = unlimited ones are left out)."""
+        """Each worker's memory limit in bytes; workers without one (0 or missing) are left out."""
         workers = self.client.scheduler_info().get("workers", {}).values()
         return [int(w["memory_limit"]) for w in workers if w.get("memory_limit")]
 
