@@ -253,6 +253,22 @@ def test_srgb8_kernel_follows_the_srgb_curve(room):
     assert r.srgb8(np.array([[[-1.0, 0.0, 2.0]]], np.float32)).tolist() == [[[0, 0, 255]]]
 
 
+def test_srgb8_records_once_whatever_the_input_alignment(room):
+    """numpy decides where an image's memory starts; Dr.Jit records a frozen kernel apart for
+    aligned and unaligned inputs, so the renderer aligns them (else a second recording
+    happened at a random frame)."""
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=8, spp=1, denoise=False, modalities=("rgb",)))
+    img = np.random.default_rng(0).random((8, 16, 3), dtype=np.float32)
+    buf = np.empty(img.size + 64, np.float32)
+    ref = r.srgb8(img)
+    for start in range(16):  # every 4-byte offset within 64 bytes
+        view = buf[start:start + img.size].reshape(img.shape)
+        view[...] = img
+        assert np.array_equal(r.srgb8(view), ref)
+    assert r.recordings["srgb8"] == 1
+
+
 def test_settings_validation():
     with pytest.raises(PanosuncgError):
         RenderSettings(height=33)

@@ -162,6 +162,31 @@ class Denoiser:
         return self._buffers["output"].copy()
 
 
+def _aligned_empty(shape: tuple[int, ...], alignment: int = 256) -> np.ndarray:
+    """Uninitialised float32 array whose data starts on an ``alignment``-byte boundary."""
+    n = int(np.prod(shape))
+    buf = np.empty(n + alignment // 4, np.float32)
+    start = (-buf.ctypes.data % alignment) // 4
+    return buf[start:start + n].reshape(shape)
+
+
+def _aligned(a: np.ndarray, alignment: int = 256) -> np.ndarray:
+    """``a`` as C-contiguous float32 starting on an ``alignment``-byte boundary (copied only
+    if it does not).
+
+    Dr.Jit uses a numpy array's memory in place and marks it unaligned when it does not
+    start on a SIMD-packet boundary; a frozen kernel records such an input separately, so
+    arrays that happen to be aligned on some frames and not on others (numpy's allocator
+    decides) cost a second recording at a random frame.
+    """
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    if a.ctypes.data % alignment == 0:
+        return a
+    out = _aligned_empty(a.shape, alignment)
+    out[...] = a
+    return out
+
+
 class _MaybeFrozen:
     """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
     cannot record nested virtual calls, e.g. Mitsuba's UV-space sampling of a bitmap
@@ -339,7 +364,7 @@ class FrameRenderer:
         if self.denoiser is not None:
             aux = np.asarray(self._guides_fn(args[0], self.guides, *args[1:]), dtype=np.float32)
             color = self.denoiser(color, np.clip(aux[..., 0:3], 0, 1), aux[..., 3:6])
-        return np.maximum(color, 0.0)
+        return np.maximum(color, 0.0, out=_aligned_empty(color.shape))  # aligned: see srgb8
 
     def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
@@ -353,7 +378,7 @@ class FrameRenderer:
     def srgb8(self, linear: np.ndarray) -> np.ndarray:
         """Linear float32 [..., 3] -> 8-bit sRGB, the curve of :func:`panosuncg.fileio.linear_to_srgb8`
         run by Dr.Jit on all cores (3 ms for 512x1024 against 17-30 ms in numpy, bench/bench_write.py)."""
-        return np.asarray(self._srgb8_fn(self.mi.TensorXf(np.ascontiguousarray(linear, dtype=np.float32))))
+        return np.asarray(self._srgb8_fn(self.mi.TensorXf(_aligned(linear))))
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
         """All requested modalities for one pose.
