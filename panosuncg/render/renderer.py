@@ -359,7 +359,9 @@ class FrameRenderer:
     def _linear_film(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Linear RGB float32 [fh, fw, 3] in film layout: path traced, denoised if enabled."""
         self.sensor.set_pose(T_wc)
-        args = (self.scene, self.sensor.origin, self.sensor.rot, self.mi.UInt32(int(seed) % (1 << 32)))
+        # An opaque seed: a literal one makes dr.freeze record again when it changes.
+        seed_var = self.dr.opaque(self.mi.UInt32, int(seed) % (1 << 32))
+        args = (self.scene, self.sensor.origin, self.sensor.rot, seed_var)
         color = np.asarray(self._rgb_fn(*args), dtype=np.float32)
         if self.denoiser is not None:
             aux = np.asarray(self._guides_fn(args[0], self.guides, *args[1:]), dtype=np.float32)
