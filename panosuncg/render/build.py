@@ -233,27 +233,23 @@ def default_workers(cores: int | None = None) -> int:
     return max(1, cores // 2)
 
 
-def parse_memory_limit(limit: str) -> int:
-    """``"4GiB"``, ``"1.5 GB"``, ``"800MB"`` ... -> bytes (> 0); PanosuncgError otherwise."""
-    from dask.utils import parse_bytes
-
-    try:
-        n = parse_bytes(str(limit))
-    except (ValueError, TypeError):
-        n = 0
-    if n <= 0:
-        raise PanosuncgError(f"memory limit {limit!r} is not a size like 4GiB or 800MB")
-    return n
-
-
 def _worker_memory_limit(memory_limit: str | None, workers: int | None, scheduler: str | None) -> int | None:
-    """Bytes for the LocalCluster's workers, validated before anything is written."""
+    """``"4GiB"``, ``"800MB"``, ... -> bytes for the LocalCluster's workers, validated before
+    anything is written (PanosuncgError for a bad size or a run without a LocalCluster)."""
     if memory_limit is None:
         return None
     if scheduler is not None or workers == 0:
         raise PanosuncgError("--memory-limit applies to the embedded LocalCluster only: set it where the "
                              "cluster's workers start (dask worker --memory-limit), or drop --workers 0")
-    return parse_memory_limit(memory_limit)
+    from dask.utils import parse_bytes
+
+    try:
+        n = parse_bytes(str(memory_limit))
+    except (ValueError, TypeError):
+        n = 0
+    if n <= 0:
+        raise PanosuncgError(f"memory limit {memory_limit!r} is not a size like 4GiB or 800MB")
+    return n
 
 
 def _make_runner(workers: int | None, scheduler: str | None, retries: int, threads: int | None,
