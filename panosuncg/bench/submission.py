@@ -14,6 +14,7 @@ import io
 import os
 import re
 import stat
+import threading
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -233,6 +234,12 @@ class ArrayHeader:
     dtype: np.dtype
 
 
+# numpy parses a .npy header with ast.literal_eval, and CPython 3.11's parser is not
+# thread-safe (concurrent parses raised "SystemError: AST constructor recursion depth
+# mismatch" in the test suite); submissions are validated and scored on threads.
+_NPY_PARSE = threading.Lock()
+
+
 def npy_header(f: BinaryIO, size: int) -> ArrayHeader:
     """Parse a ``.npy`` header and check the file size against it.
 
@@ -244,12 +251,11 @@ def npy_header(f: BinaryIO, size: int) -> ArrayHeader:
     fmt = np.lib.format
     try:
         version = fmt.read_magic(f)
-        if version == (1, 0):
-            shape, _, dtype = fmt.read_array_header_1_0(f)
-        elif version == (2, 0):
-            shape, _, dtype = fmt.read_array_header_2_0(f)
-        else:
+        if version not in ((1, 0), (2, 0)):
             raise PanosuncgError(f"unsupported .npy format version {version[0]}.{version[1]}")
+        with _NPY_PARSE:
+            read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            shape, _, dtype = read(f)
     except (ValueError, EOFError, SyntaxError) as exc:
         raise PanosuncgError(f"not a valid .npy file ({str(exc).splitlines()[0]})") from None
     if dtype.hasobject:
@@ -291,9 +297,9 @@ def read_array(src: Source, rel: str) -> np.ndarray:
     """Pixels of the depth file ``rel`` as stored (no pickle; EXR channel "Y" must be FLOAT)."""
     try:
         if rel.endswith(".npy"):
-            if isinstance(src, DirSource):
-                return np.load(src.path(rel), allow_pickle=False)
-            return np.load(io.BytesIO(src.read_bytes(rel)), allow_pickle=False)
+            f = src.path(rel) if isinstance(src, DirSource) else io.BytesIO(src.read_bytes(rel))
+            with _NPY_PARSE:
+                return np.load(f, allow_pickle=False)
         return _read_exr_y(str(src.path(rel)) if isinstance(src, DirSource) else io.BytesIO(src.read_bytes(rel)))
     except PanosuncgError as exc:
         raise PanosuncgError(exc.message, exc.path or src.display(rel)) from None
