@@ -102,6 +102,40 @@ def prepare(args) -> None:
     print(json.dumps(meta, indent=2))
 
 
+def _area_emitter(obj, e: np.ndarray) -> None:
+    """Give ``obj`` materials that emit as Mitsuba's ``area`` emitter in ``scenes.to_mitsuba``:
+    radiance ``e`` (a texture times mean(e) where the glTF links an emissive texture), from
+    the front side only (Mitsuba's area lights are one-sided; Cycles' mesh lights emit from
+    both sides unless told), reflecting nothing (Mitsuba gives emitters a black BSDF).
+    Each object gets its own copy: the glTF shares one material between lights of different
+    radiance (their emissive factors clip to 1 and compare equal)."""
+    for slot in obj.material_slots:
+        if slot.material is None:
+            continue
+        mat = slot.material.copy()
+        slot.link = "OBJECT"
+        slot.material = mat
+        nt = mat.node_tree
+        bsdf = nt.nodes.get("Principled BSDF")
+        tex = next((lk.from_socket for lk in nt.links if lk.to_node == bsdf and lk.to_socket.name == "Emission Color"), None)
+        emit = nt.nodes.new("ShaderNodeEmission")
+        if tex is not None:
+            nt.links.new(tex, emit.inputs["Color"])
+            emit.inputs["Strength"].default_value = float(e.mean())
+        else:
+            emit.inputs["Color"].default_value = (*(e / max(e.max(), 1e-9)), 1.0)
+            emit.inputs["Strength"].default_value = float(e.max())
+        black = nt.nodes.new("ShaderNodeBsdfDiffuse")
+        black.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        mix = nt.nodes.new("ShaderNodeMixShader")
+        nt.links.new(nt.nodes.new("ShaderNodeNewGeometry").outputs["Backfacing"], mix.inputs["Fac"])
+        nt.links.new(emit.outputs["Emission"], mix.inputs[1])
+        nt.links.new(black.outputs["BSDF"], mix.inputs[2])
+        out = next(n for n in nt.nodes if n.type == "OUTPUT_MATERIAL")
+        nt.links.new(mix.outputs["Shader"], out.inputs["Surface"])
+        mat.cycles.emission_sampling = "FRONT"
+
+
 def cycles(args) -> None:
     import bpy
 
@@ -110,18 +144,9 @@ def cycles(args) -> None:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.import_scene.gltf(filepath=str(out / "scene" / "scene.glb"))
     for obj in bpy.context.scene.objects:
-        if obj.type != "MESH":
-            continue
-        emission = obj.data.get("emission") or obj.get("emission")
-        if emission is None:
-            continue
-        e = np.asarray(list(emission), float)
-        strength = float(e.max())
-        for slot in obj.material_slots:
-            bsdf = slot.material.node_tree.nodes.get("Principled BSDF") if slot.material else None
-            if bsdf is not None:
-                bsdf.inputs["Emission Color"].default_value = (*(e / max(strength, 1e-9)), 1.0)
-                bsdf.inputs["Emission Strength"].default_value = strength
+        emission = (obj.data.get("emission") or obj.get("emission")) if obj.type == "MESH" else None
+        if emission is not None:
+            _area_emitter(obj, np.asarray(list(emission), float))
     cam_data = bpy.data.cameras.new("pano")
     cam_data.type = "PANO"
     cam_data.panorama_type = "EQUIRECTANGULAR"
@@ -221,6 +246,9 @@ def compare(args) -> None:
     t_eq = n_m["s"] * spp_eq / int(s_m)
     equal_noise = {"cycles_spp": int(s_c), "cycles_s": n_c["s"], "mitsuba_spp": spp_eq, "mitsuba_s": t_eq,
                    "speedup": n_c["s"] / t_eq}
+    # Same scene on both sides? Mean radiance of the references, emitters (> 5) and the rest.
+    lit = rm.max(-1) > 5.0
+    same_scene = {part: float(rc[m].mean() / max(rm[m].mean(), 1e-12)) for part, m in (("emitters", lit), ("rest", ~lit))}
     side = np.concatenate([srgb8(np.load(out / "mitsuba.npy")), srgb8(_read_exr(out / "cycles.exr"))], 0)
     Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
@@ -228,7 +256,7 @@ def compare(args) -> None:
            "cycles_s": t_c, "cycles_s_runs": cyc["cycles_s"], "speedup": t_c / t_m,
            "mitsuba_cpu_s": c_m, "cycles_cpu_s": c_c, "speedup_cpu": c_c / c_m,
            "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise,
-           "equal_noise": equal_noise}
+           "equal_noise": equal_noise, "cycles_over_mitsuba_mean": same_scene}
     print(json.dumps(res, indent=2))
     (out / "compare.json").write_text(json.dumps(res, indent=2))
 
