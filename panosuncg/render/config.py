@@ -81,6 +81,7 @@ class RenderSection(_Strict):
     spp: Annotated[int, Field(ge=1)] = _DEFAULT.spp
     max_depth: Annotated[int, Field(ge=1)] = _DEFAULT.max_depth
     rr_depth: Annotated[int, Field(ge=1)] = _DEFAULT.rr_depth
+    light_sampling: Literal["grid", "uniform"] = _DEFAULT.light_sampling  # type: ignore[assignment]
     denoise: bool = True
     denoise_quality: Literal["fast", "balanced", "high"] = _DEFAULT.denoise_quality  # type: ignore[assignment]
     modalities: tuple[Literal[MODALITIES], ...] = MODALITIES  # type: ignore[valid-type]

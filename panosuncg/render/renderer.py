@@ -28,10 +28,12 @@ import numpy as np
 
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
+from panosuncg.render.integrator import PLUGIN, light_grid, register_integrators
 from panosuncg.render.sensors import MODES, sensor_dict
 
 MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
 GEOMETRY = ("depth", "normal", "semantic", "instance")
+LIGHT_SAMPLING = ("grid", "uniform")
 _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
 # Samples per pixel of the denoiser's first-hit albedo/normal guides, whatever the RGB spp:
 # anti-aliased guides keep textures sharp even under a 1-spp colour image (measured, bench/).
@@ -55,6 +57,9 @@ class RenderSettings:
             2 = direct light only).
         rr_depth: path length from which Russian roulette may end a path early
             (Mitsuba's ``rr_depth``; unbiased: long paths get cheap, not dark).
+        light_sampling: how next-event estimation picks a light: "grid" (by the shading
+            point's voxel, :mod:`panosuncg.render.integrator`; same image on average, less
+            noise in multi-room scenes) or "uniform" (Mitsuba's ``path`` integrator).
         denoise: run Intel Open Image Denoise with albedo and normal guides.
         denoise_quality: OIDN quality, "fast", "balanced" or "high".
         modalities: which of ``MODALITIES`` to produce.
@@ -66,6 +71,7 @@ class RenderSettings:
     spp: int = 1
     max_depth: int = 8
     rr_depth: int = 1
+    light_sampling: str = "grid"
     denoise: bool = True
     denoise_quality: str = "fast"
     modalities: tuple[str, ...] = MODALITIES
@@ -78,6 +84,8 @@ class RenderSettings:
             raise PanosuncgError(f"height must be an even number >= 2, got {self.height}")
         if self.spp < 1 or self.max_depth < 1 or self.rr_depth < 1:
             raise PanosuncgError("spp, max_depth and rr_depth must be >= 1")
+        if self.light_sampling not in LIGHT_SAMPLING:
+            raise PanosuncgError(f"light_sampling must be one of {LIGHT_SAMPLING}, got {self.light_sampling!r}")
         if self.denoise_quality not in _QUALITY:
             raise PanosuncgError(f"denoise_quality must be one of {sorted(_QUALITY)}, got {self.denoise_quality!r}")
         bad = [m for m in self.modalities if m not in MODALITIES]
@@ -264,12 +272,17 @@ class FrameRenderer:
         d.pop("sensor", None)
         d.pop("integrator", None)
         d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
-        d["integrator"] = {"type": "path", "max_depth": int(s.max_depth), "rr_depth": int(s.rr_depth)}
+        if s.light_sampling == "grid":
+            register_integrators(mi)
+        d["integrator"] = {"type": PLUGIN if s.light_sampling == "grid" else "path",
+                           "max_depth": int(s.max_depth), "rr_depth": int(s.rr_depth)}
         try:
             self.scene = mi.load_dict(d)
         except Exception as exc:  # noqa: BLE001 - Mitsuba raises RuntimeError with long text
             raise PanosuncgError(f"Mitsuba could not load the scene: {str(exc).splitlines()[0]}") from None
         self.sensor = self.scene.sensors()[0]
+        if s.light_sampling == "grid" and self.scene.emitters():
+            self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
         self.denoiser = self.guides = None
         if s.denoise and "rgb" in s.modalities:
             self.denoiser = Denoiser(s.denoise_quality, threads)
