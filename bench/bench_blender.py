@@ -44,13 +44,14 @@ def srgb8(x: np.ndarray) -> np.ndarray:
 
 
 def time_mitsuba(scene_dict: dict, T: np.ndarray, height: int, spp: int, max_depth: int, rr_depth: int,
-                 runs: int = 3) -> tuple[list[float], list[float], np.ndarray]:
+                 light_sampling: str, runs: int = 3) -> tuple[list[float], list[float], np.ndarray]:
     """Wall and CPU seconds of ``runs`` RGB renders once the frozen kernel replays, and the last image."""
     from panosuncg import scenes
     from panosuncg.render.renderer import FrameRenderer, RenderSettings
 
     r = FrameRenderer(scene_dict, scenes.shape_labels(scene_dict), RenderSettings(
-        height=height, spp=spp, max_depth=max_depth, rr_depth=rr_depth, denoise=False, modalities=("rgb",)))
+        height=height, spp=spp, max_depth=max_depth, rr_depth=rr_depth, light_sampling=light_sampling, denoise=False,
+        modalities=("rgb",)))
     r.rgb(T, 0)  # warm-up: trace and compile
     for k in range(4):  # dr.freeze records again on the next calls with new seeds (inputs become opaque)
         n = r.recordings["rgb"]
@@ -77,6 +78,7 @@ def prepare(args) -> None:
     dflt = RenderSettings()  # imported here: the `cycles` step runs in Blender's environment
     args.max_depth = dflt.max_depth if args.max_depth is None else args.max_depth
     args.rr_depth = dflt.rr_depth if args.rr_depth is None else args.rr_depth
+    args.light_sampling = args.light_sampling or dflt.light_sampling
     out = Path(args.dir)
     out.mkdir(parents=True, exist_ok=True)
     dr.set_thread_count(args.threads)
@@ -84,19 +86,20 @@ def prepare(args) -> None:
     scenes.save_scene(scene, out / "scene")
     T = plan_trajectories(scene, 1, args.seed, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
     d = scenes.to_mitsuba(scene)
-    times, cpu, img = time_mitsuba(d, T, args.height, args.spp, args.max_depth, args.rr_depth)
+    times, cpu, img = time_mitsuba(d, T, args.height, args.spp, args.max_depth, args.rr_depth, args.light_sampling)
     np.save(out / "mitsuba.npy", img)
     noise = {}
     for spp in args.noise_spp:
-        t_spp, _, img_spp = time_mitsuba(d, T, args.height, spp, args.max_depth, args.rr_depth, runs=1)
+        t_spp, _, img_spp = time_mitsuba(d, T, args.height, spp, args.max_depth, args.rr_depth, args.light_sampling, runs=1)
         np.save(out / f"mitsuba_spp{spp}.npy", img_spp)
         noise[spp] = t_spp[0]
     meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth, "rr_depth": args.rr_depth,
-            "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_s_runs": times,
+            "light_sampling": args.light_sampling, "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_s_runs": times,
             "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_cpu_s_runs": cpu, "mitsuba_noise_s": noise,
             "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant()}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
-                                                                 max_depth=args.max_depth, rr_depth=args.rr_depth, denoise=False, modalities=("rgb",)))
+                                                                 max_depth=args.max_depth, rr_depth=args.rr_depth,
+                                                                 light_sampling=args.light_sampling, denoise=False, modalities=("rgb",)))
     np.save(out / "mitsuba_ref.npy", ref.rgb(T, 99))
     (out / "meta.json").write_text(json.dumps(meta, indent=2))
     print(json.dumps(meta, indent=2))
@@ -227,7 +230,7 @@ def compare(args) -> None:
         dr.set_thread_count(meta["threads"])
         timed["after_cycles"], timed_cpu["after_cycles"], _ = time_mitsuba(
             scene_for_render(out / "scene")[0], np.asarray(meta["T_wc"]), meta["height"], meta["spp"],
-            meta["max_depth"], meta["rr_depth"])
+            meta["max_depth"], meta["rr_depth"], meta.get("light_sampling", "uniform"))
     t_m = float(np.median(sum(timed.values(), [])))
     c_m, c_c = float(np.median(sum(timed_cpu.values(), []))), float(np.median(cyc["cycles_cpu_s"]))
     rm, rc = np.load(out / "mitsuba_ref.npy"), _read_exr(out / "cycles_ref.exr")
@@ -252,7 +255,8 @@ def compare(args) -> None:
     side = np.concatenate([srgb8(np.load(out / "mitsuba.npy")), srgb8(_read_exr(out / "cycles.exr"))], 0)
     Image.fromarray(side.astype(np.uint8)).save(out / "side_by_side.png")
     res = {"resolution": f"{2 * meta['height']}x{meta['height']}", "spp": meta["spp"], "max_depth": meta["max_depth"],
-           "rr_depth": meta.get("rr_depth"), "threads": meta["threads"], "mitsuba_s": t_m, "mitsuba_s_runs": timed,
+           "rr_depth": meta.get("rr_depth"),
+           "light_sampling": meta.get("light_sampling", "uniform"), "threads": meta["threads"], "mitsuba_s": t_m, "mitsuba_s_runs": timed,
            "cycles_s": t_c, "cycles_s_runs": cyc["cycles_s"], "speedup": t_c / t_m,
            "mitsuba_cpu_s": c_m, "cycles_cpu_s": c_c, "speedup_cpu": c_c / c_m,
            "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise,
@@ -272,6 +276,8 @@ def main() -> None:
     p.add_argument("--max-depth", type=int, help="path segments (default: the renderer's)")
     p.add_argument("--rr-depth", type=int,
                    help="Mitsuba rr_depth (default: the renderer's, 1 = Russian roulette like Cycles' default)")
+    p.add_argument("--light-sampling", choices=["grid", "uniform"],
+                   help="Mitsuba's light choice for next-event estimation (default: the renderer's)")
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     p.add_argument("--ref-spp", type=int, default=256)
     p.add_argument("--noise-spp", type=int, nargs="+", default=[4, 16, 64])

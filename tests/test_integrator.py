@@ -1,0 +1,109 @@
+"""The ``panosuncg_path`` integrator: Mitsuba's path estimator, lights chosen per voxel.
+
+Checked: with the uniform choice it reproduces Mitsuba's ``path`` image bit for bit; the
+voxel grid is a valid distribution that favours the light of the room a point is in;
+with the grid the image keeps its mean (unbiased) and has less noise in a multi-room
+apartment."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from panosuncg import scenes
+from panosuncg._mitsuba import mitsuba
+from panosuncg.errors import PanosuncgError
+from panosuncg.fileio import linear_to_srgb8
+from panosuncg.render.integrator import light_grid, register_integrators
+from panosuncg.render.renderer import RenderSettings
+from panosuncg.render.sensors import register_sensors, sensor_dict
+from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+
+@pytest.fixture(scope="module")
+def apartment():
+    """A 3-room apartment (4 emitters: two ceiling panels, two window views) and a pose."""
+    scene = scenes.generate_scene(1000, scenes.load_preset("apartment"))
+    T = plan_trajectories(scene, 1, 1000, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
+    return scene, scenes.to_mitsuba(scene), T
+
+
+def load(d: dict, T: np.ndarray, integrator: str, height: int = 16, spp: int = 4):
+    mi = mitsuba()
+    register_sensors(mi)
+    register_integrators(mi)
+    d = dict(d, sensor=sensor_dict(mi, "equirect", height, spp),
+             integrator={"type": integrator, "max_depth": 8, "rr_depth": 1})
+    scene = mi.load_dict(d)
+    scene.sensors()[0].set_pose(T)
+    return scene
+
+
+def render(scene, seed: int, spp: int | None = None) -> np.ndarray:
+    return np.asarray(mitsuba().render(scene, seed=seed, spp=spp or 0), dtype=np.float32)
+
+
+def test_uniform_choice_is_mitsubas_path(apartment):
+    _, d, T = apartment
+    ours, theirs = load(d, T, "panosuncg_path"), load(d, T, "path")
+    for seed in (1, 2):
+        a, b = render(ours, seed), render(theirs, seed)
+        assert a.mean() > 0.01
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+
+
+def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
+    _, d, T = apartment
+    mi = mitsuba()
+    sc = load(d, T, "panosuncg_path")
+    g = light_grid(mi, sc, uniform_fraction=0.15)
+    n = g["n"]
+    assert n == len(sc.emitters()) == 4
+    pmf, cdf = g["pmf"].reshape(-1, n), g["cdf"].reshape(-1, n)
+    assert pmf.shape[0] == np.prod(g["dims"])
+    assert np.all(pmf >= 0.15 / n - 1e-6)
+    np.testing.assert_allclose(pmf.sum(1), 1.0, atol=1e-5)
+    np.testing.assert_array_equal(cdf[:, -1], 1.0)
+    np.testing.assert_array_equal(light_grid(mi, sc)["pmf"], light_grid(mi, sc)["pmf"])  # deterministic
+
+    # Half a metre below each ceiling panel (flat emitters), that panel is the likeliest choice.
+    panels = 0
+    for e, emitter in enumerate(sc.emitters()):
+        b = emitter.get_shape().bbox()
+        lo, hi = np.array(b.min), np.array(b.max)
+        if hi[2] - lo[2] > 1e-3:
+            continue  # a window view (vertical)
+        panels += 1
+        p = (lo + hi) / 2 - [0.0, 0.0, 0.5]
+        i, j, k = np.floor((p - g["lo"]) / g["cell"]).astype(int)
+        row = pmf[(k * g["dims"][1] + j) * g["dims"][0] + i]
+        assert int(np.argmax(row)) == e and row[e] > 0.5, row
+    assert panels == 2
+
+
+def test_grid_keeps_the_mean_and_lowers_noise(apartment):
+    _, d, T = apartment
+    mi = mitsuba()
+    ref_scene = load(d, T, "path", height=32, spp=64)
+    ref = np.mean([render(ref_scene, 100 + k) for k in range(8)], axis=0)  # 512 spp
+    uniform, grid = load(d, T, "panosuncg_path", height=32, spp=16), load(d, T, "panosuncg_path", height=32, spp=16)
+    grid.integrator().set_light_grid(light_grid(mi, grid))
+    imgs = {k: [render(s, seed) for seed in range(1, 5)] for k, s in (("uniform", uniform), ("grid", grid))}
+    # Unbiased: the mean of 4 x 16 spp agrees with the 512-spp reference either way.
+    for k in imgs:
+        assert abs(np.mean(imgs[k]) / ref.mean() - 1) < 0.02, k
+    srgb = linear_to_srgb8(ref).astype(np.float64)
+    noise = {k: np.mean([np.sqrt(np.mean((linear_to_srgb8(i) - srgb) ** 2)) for i in v]) for k, v in imgs.items()}
+    assert noise["grid"] < 0.8 * noise["uniform"], noise
+
+
+def test_light_sampling_setting_is_validated():
+    with pytest.raises(PanosuncgError, match="light_sampling"):
+        RenderSettings(light_sampling="nearest")
+    from pydantic import ValidationError
+
+    from panosuncg.render.config import RenderSection
+
+    with pytest.raises(ValidationError):
+        RenderSection(light_sampling="nearest")
+    assert RenderSection().settings().light_sampling == "grid"
