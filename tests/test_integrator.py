@@ -65,6 +65,8 @@ def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
     np.testing.assert_allclose(pmf.sum(1), 1.0, atol=1e-5)
     np.testing.assert_array_equal(cdf[:, -1], 1.0)
     np.testing.assert_array_equal(light_grid(mi, sc)["pmf"], light_grid(mi, sc)["pmf"])  # deterministic
+    coarse = light_grid(mi, sc, max_rays=20_000)  # many lights or a large scene: coarser voxels
+    assert coarse["cell"] > g["cell"] and np.prod(coarse["dims"]) * 16 * 4 * n <= 20_000
 
     # Half a metre below each ceiling panel (flat emitters), that panel is the likeliest choice.
     panels = 0
@@ -95,6 +97,17 @@ def test_grid_keeps_the_mean_and_lowers_noise(apartment):
     srgb = linear_to_srgb8(ref).astype(np.float64)
     noise = {k: np.mean([np.sqrt(np.mean((linear_to_srgb8(i) - srgb) ** 2)) for i in v]) for k, v in imgs.items()}
     assert noise["grid"] < 0.8 * noise["uniform"], noise
+
+
+def test_renderer_uses_the_grid_by_default(apartment):
+    _, d, _ = apartment
+    from panosuncg.render.renderer import FrameRenderer
+
+    r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=8, denoise=False, modalities=("rgb",)))
+    assert r.scene.integrator().grid["n"] == 4
+    r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=8, denoise=False, modalities=("rgb",),
+                                                                light_sampling="uniform"))
+    assert str(r.scene.integrator()).startswith("PathIntegrator")
 
 
 def test_light_sampling_setting_is_validated():

@@ -29,14 +29,15 @@ PLUGIN = "panosuncg_path"
 
 
 def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, light_samples: int = 4,
-               uniform_fraction: float = 0.15, max_cells: int = 262_144, seed: int = 0) -> dict:
+               uniform_fraction: float = 0.15, max_rays: int = 8_000_000, seed: int = 0) -> dict:
     """Per-voxel emitter-selection probabilities for ``scene``.
 
     Args:
         scene: a loaded ``mi.Scene`` with at least one emitter.
-        cell: voxel edge in metres (grown if the grid would exceed ``max_cells``).
-        points, light_samples: random points per voxel and emitter samples per point of
-            the estimate (``cells * points * light_samples`` shadow rays per emitter).
+        cell: voxel edge in metres, grown until the estimate needs at most ``max_rays``
+            shadow rays (``cells * points * light_samples * emitters``; ~0.2 s for a
+            4-emitter apartment at 0.25 m), so scenes with many lights get coarser voxels.
+        points, light_samples: random points per voxel and emitter samples per point.
         uniform_fraction: weight of the uniform distribution mixed into every voxel's.
         seed: seed of the estimate (the grid is deterministic for a scene and seed).
     Returns:
@@ -55,6 +56,7 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
     lo = np.array(bbox.min, dtype=np.float64)
     ext = np.maximum(np.array(bbox.max, dtype=np.float64) - lo, 1e-3)
     cell = float(cell)
+    max_cells = max(1, max_rays // (points * light_samples * n))
     while np.prod(np.ceil(ext / cell)) > max_cells:
         cell *= 1.25
     dims = tuple(int(d) for d in np.maximum(np.ceil(ext / cell), 1))

@@ -281,7 +281,7 @@ class FrameRenderer:
         except Exception as exc:  # noqa: BLE001 - Mitsuba raises RuntimeError with long text
             raise PanosuncgError(f"Mitsuba could not load the scene: {str(exc).splitlines()[0]}") from None
         self.sensor = self.scene.sensors()[0]
-        if s.light_sampling == "grid" and self.scene.emitters():
+        if s.light_sampling == "grid" and len(self.scene.emitters()) > 1:
             self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
         self.denoiser = self.guides = None
         if s.denoise and "rgb" in s.modalities:
