@@ -25,6 +25,8 @@ from types import ModuleType
 
 import numpy as np
 
+from panosuncg.errors import PanosuncgError
+
 PLUGIN = "panosuncg_path"
 
 
@@ -51,7 +53,7 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
     emitters = scene.emitters()
     n = len(emitters)
     if n == 0:
-        raise ValueError("light_grid needs a scene with at least one emitter")
+        raise PanosuncgError("light_grid needs a scene with at least one emitter")
     bbox = scene.bbox()
     lo = np.array(bbox.min, dtype=np.float64)
     ext = np.maximum(np.array(bbox.max, dtype=np.float64) - lo, 1e-3)
