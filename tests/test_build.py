@@ -144,7 +144,7 @@ def test_existing_output_needs_resume_and_same_config(reference, tmp_path):
     with pytest.raises(PanosuncgError, match="--resume"):
         build(load_build_config(cfg_path), ref, workers=0)
     other = load_build_config(write_config(tmp_path, CONFIG.replace("spp = 8", "spp = 4")))
-    with pytest.raises(PanosuncgError, match="different config"):
+    with pytest.raises(PanosuncgError, match=r"different config .*\(render\.spp: 8 -> 4\)"):
         build(other, ref, workers=0, resume=True)
 
 

@@ -307,6 +307,18 @@ def resolved_config(cfg: BuildConfig) -> dict:
             "trajectory": cfg.trajectory_config().model_dump(mode="json")}
 
 
+def _changed_keys(then: dict, now: dict, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ, as "key: then -> now" ("absent" where missing)."""
+    out = []
+    for k in sorted(set(then) | set(now), key=str):
+        a, b = then.get(k, "absent"), now.get(k, "absent")
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _changed_keys(a, b, f"{prefix}{k}.")
+        elif a != b:
+            out.append(f"{prefix}{k}: {a!r} -> {b!r}")
+    return out
+
+
 def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> None:
     here = {"config": cfg.model_dump(mode="json"), "resolved": resolved_config(cfg)}
     state = out / STATE
@@ -318,7 +330,8 @@ def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> None:
             raise PanosuncgError("output folder already holds a build; pass --resume to finish or verify it", out)
         prev = read_json(src)
         if prev.get("config") != here["config"]:
-            raise PanosuncgError("--resume with a different config than the build was started with", out)
+            changed = ", ".join(_changed_keys(prev.get("config") or {}, here["config"])[:5])
+            raise PanosuncgError(f"--resume with a different config than the build was started with ({changed})", out)
         if prev.get("resolved") != here["resolved"]:
             raise PanosuncgError("--resume: the scene or trajectory presets changed since the build started", out)
     out.mkdir(parents=True, exist_ok=True)
