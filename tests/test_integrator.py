@@ -60,7 +60,7 @@ def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
     n = g["n"]
     assert n == len(sc.emitters()) == 4
     pmf, cdf = g["pmf"].reshape(-1, n), g["cdf"].reshape(-1, n)
-    assert pmf.shape[0] == np.prod(g["dims"])
+    assert pmf.shape[0] == np.prod(g["dims"]) * 6  # a row per voxel and facing
     assert np.all(pmf >= 0.15 / n - 1e-6)
     np.testing.assert_allclose(pmf.sum(1), 1.0, atol=1e-5)
     np.testing.assert_array_equal(cdf[:, -1], 1.0)
@@ -68,7 +68,8 @@ def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
     coarse = light_grid(mi, sc, max_rays=20_000)  # many lights or a large scene: coarser voxels
     assert coarse["cell"] > g["cell"] and np.prod(coarse["dims"]) * 16 * 4 * n <= 20_000
 
-    # Half a metre below each ceiling panel (flat emitters), that panel is the likeliest choice.
+    # Half a metre below each ceiling panel (flat emitters), facing up (+z, the 5th facing),
+    # that panel is the likeliest choice.
     panels = 0
     for e, emitter in enumerate(sc.emitters()):
         b = emitter.get_shape().bbox()
@@ -78,8 +79,9 @@ def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
         panels += 1
         p = (lo + hi) / 2 - [0.0, 0.0, 0.5]
         i, j, k = np.floor((p - g["lo"]) / g["cell"]).astype(int)
-        row = pmf[(k * g["dims"][1] + j) * g["dims"][0] + i]
-        assert int(np.argmax(row)) == e and row[e] > 0.5, row
+        up, down = pmf[((k * g["dims"][1] + j) * g["dims"][0] + i) * 6 + np.array([4, 5])]
+        assert int(np.argmax(up)) == e and up[e] > 0.5, up
+        assert down[e] < 0.5 * up[e], down  # facing down, the light above counts for little
     assert panels == 2
 
 

@@ -44,8 +44,9 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
         seed: seed of the estimate (the grid is deterministic for a scene and seed).
     Returns:
         ``{"lo": [3] float, "cell": float, "dims": (nx, ny, nz), "n": emitters,
-        "pmf": float32 [cells * n], "cdf": float32 [cells * n]}`` (row-major by voxel,
-        ``cdf`` inclusive and exactly 1 at the end of each row), plus ``"index"``:
+        "pmf": float32 [cells * 6 * n], "cdf": float32 [cells * 6 * n]}`` (a row of n per
+        voxel and facing, voxels row-major, facings +x, -x, +y, -y, +z, -z; ``cdf``
+        inclusive and exactly 1 at the end of each row), plus ``"index"``:
         int32 array mapping an emitter's registry id to its index in ``scene.emitters()``.
     """
     import drjit as dr
@@ -70,14 +71,21 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
     ijk = mi.Vector3f(mi.Float(idx % dims[0]), mi.Float((idx // dims[0]) % dims[1]), mi.Float(idx // (dims[0] * dims[1])))
     it = dr.zeros(mi.Interaction3f, cells * points)
     it.p = mi.Point3f(*[float(x) for x in lo]) + (ijk + mi.Vector3f(sampler.next_1d(), sampler.next_1d(), sampler.next_1d())) * cell
-    est = np.zeros((cells, n), np.float64)
+    # Per voxel and per facing (+x, -x, +y, -y, +z, -z: the axis nearest the shading
+    # normal), each emitter's mean unoccluded contribution times the cosine at the point.
+    est = np.zeros((cells, 6, n), np.float64)
     for e, emitter in enumerate(emitters):
-        acc = dr.zeros(mi.Float, cells * points)
+        acc = [dr.zeros(mi.Float, cells * points) for _ in range(6)]
         for _ in range(light_samples):
             ds, spec = emitter.sample_direction(it, sampler.next_2d(), True)
             ok = (ds.pdf > 0) & ~scene.ray_test(it.spawn_ray_to(ds.p), ds.pdf > 0)
-            acc += dr.select(ok, mi.luminance(mi.Color3f(spec)), 0.0)
-        est[:, e] = np.asarray(dr.block_sum(acc, points), dtype=np.float64)
+            c = dr.select(ok, mi.luminance(mi.Color3f(spec)), 0.0)
+            for a in range(6):
+                acc[a] += c * dr.maximum(ds.d[a // 2] * (1.0 - 2.0 * (a % 2)), 0.0)
+        dr.eval(acc)  # one kernel for the six sums (block_sum would re-run it per sum)
+        for a in range(6):
+            est[:, a, e] = np.asarray(dr.block_sum(acc[a], points), dtype=np.float64)
+    est = est.reshape(cells * 6, n)
     est = np.where(np.isfinite(est), est, 0.0)
     total = est.sum(axis=1, keepdims=True)
     share = np.divide(est, total, out=np.full_like(est, 1.0 / n), where=total > 0)
@@ -123,22 +131,27 @@ def _make_class(mi: ModuleType) -> type:
                 self._pmf, self._cdf = mi.Float(grid["pmf"]), mi.Float(grid["cdf"])
                 self._index = mi.UInt32(grid["index"].astype(np.uint32))
 
-        def _row(self, p):
-            """First entry of the voxel row of points ``p`` (mi.Point3f) in pmf/cdf."""
+        def _row(self, p, n):
+            """First pmf/cdf entry of the row for points ``p`` facing ``n`` (mi.Point3f, mi.Vector3f)."""
             g = self.grid
             q = (p - mi.ScalarPoint3f(*g["lo"])) * (1.0 / g["cell"])
             nx, ny, nz = g["dims"]
             i = mi.UInt32(dr.clip(mi.Int32(dr.floor(q.x)), 0, nx - 1))
             j = mi.UInt32(dr.clip(mi.Int32(dr.floor(q.y)), 0, ny - 1))
             k = mi.UInt32(dr.clip(mi.Int32(dr.floor(q.z)), 0, nz - 1))
-            return ((k * ny + j) * nx + i) * g["n"]
+            a = dr.abs(n)
+            facing = dr.select((a.x >= a.y) & (a.x >= a.z), mi.UInt32(dr.select(n.x < 0, 1, 0)),
+                               dr.select(a.y >= a.z, mi.UInt32(dr.select(n.y < 0, 3, 2)), mi.UInt32(dr.select(n.z < 0, 5, 4))))
+            return (((k * ny + j) * nx + i) * 6 + facing) * g["n"]
 
-        def _sample_emitter_direction(self, scene, si, sample, active):
-            """``scene.sample_emitter_direction(si, sample, True, active)`` with the grid's choice."""
+        def _sample_emitter_direction(self, scene, si, n_front, sample, active):
+            """``scene.sample_emitter_direction(si, sample, True, active)`` with the grid's
+            choice for the point's voxel and the facing of ``n_front`` (its normal on the
+            side the ray came from)."""
             if self.grid is None:
                 return scene.sample_emitter_direction(si, sample, True, active)
             n = self.grid["n"]
-            row = self._row(si.p)
+            row = self._row(si.p, n_front)
             e = dr.binary_search(0, n - 1, lambda i: dr.gather(mi.Float, self._cdf, row + i, active) <= sample.x)
             e = dr.minimum(e, n - 1)
             pmf = dr.gather(mi.Float, self._pmf, row + e, active)
@@ -153,11 +166,12 @@ def _make_class(mi: ModuleType) -> type:
             return ds, dr.select(active & ~occluded, spec, 0.0)
 
         def _pdf_emitter_direction(self, scene, ref, ds, active):
-            """``scene.pdf_emitter_direction(ref, ds, active)`` for the grid's choice at ``ref``."""
+            """``scene.pdf_emitter_direction(ref, ds, active)`` for the grid's choice at ``ref``
+            (whose ``n`` is the front normal the choice there used)."""
             if self.grid is None:
                 return scene.pdf_emitter_direction(ref, ds, active)
             e = dr.gather(mi.UInt32, self._index, dr.reinterpret_array(mi.UInt32, ds.emitter), active)
-            pmf = dr.gather(mi.Float, self._pmf, self._row(ref.p) + e, active)
+            pmf = dr.gather(mi.Float, self._pmf, self._row(ref.p, ref.n) + e, active)
             return dr.select(active, ds.emitter.pdf_direction(ref, ds, active) * pmf, 0.0)
 
         @dr.syntax
@@ -187,7 +201,8 @@ def _make_class(mi: ModuleType) -> type:
                 bsdf = si.bsdf(ray)
                 # Next-event estimation.
                 active_em = nxt & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-                ds, em_w = self._sample_emitter_direction(scene, si, sampler.next_2d(), active_em)
+                n_front = dr.select(dr.dot(si.n, ray.d) > 0, -si.n, si.n)
+                ds, em_w = self._sample_emitter_direction(scene, si, n_front, sampler.next_2d(), active_em)
                 active_em &= ds.pdf != 0.0
                 wo = si.to_local(ds.d)
                 s1, s2 = sampler.next_1d(), sampler.next_2d()
@@ -200,6 +215,7 @@ def _make_class(mi: ModuleType) -> type:
                 eta *= bs.eta
                 valid |= active & si.is_valid() & ~mi.has_flag(bs.sampled_type, mi.BSDFFlags.Null)
                 prev_it = mi.Interaction3f(si)
+                prev_it.n = n_front
                 prev_pdf = bs.pdf
                 prev_delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
                 depth[si.is_valid()] += 1
