@@ -10,9 +10,9 @@ of sqrt(3) per sample from the choice alone.
 ``panosuncg_path`` is Mitsuba's ``path`` estimator (next-event estimation, MIS with
 BSDF sampling, the same Russian roulette, the same sampler dimensions), written with
 Mitsuba's Python API, with one change: the emitter is chosen from a distribution that
-depends on the voxel of the shading point (:func:`light_grid`). Each voxel's
-distribution is estimated once per scene by shadow rays from random points of the voxel
-to random points of each emitter, and mixed with the uniform one (``uniform_fraction``),
+depends on the voxel of the shading point and on the axis nearest its normal
+(:func:`light_grid`). Each distribution is estimated once per scene by shadow rays from
+random points of the voxel to random points of each emitter, and mixed with the uniform one (``uniform_fraction``),
 so every emitter keeps a non-zero probability everywhere: the estimator stays unbiased
 (tested: image means agree with Mitsuba's ``path``), only its variance changes.
 
