@@ -4,7 +4,7 @@ STAMP := $(VENV)/.bootstrapped
 
 .PHONY: demo test lint setup
 setup: $(STAMP)
-$(STAMP): pyproject.toml scripts/bootstrap.sh
+$(STAMP): pyproject.toml scripts/bootstrap.sh scripts/constraints.txt
 	VENV=$(VENV) bash scripts/bootstrap.sh
 
 demo: $(STAMP)

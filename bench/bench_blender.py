@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
 
 
 def srgb8(x: np.ndarray) -> np.ndarray:
@@ -96,7 +97,7 @@ def prepare(args) -> None:
     meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth, "rr_depth": args.rr_depth,
             "light_sampling": args.light_sampling, "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_s_runs": times,
             "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_cpu_s_runs": cpu, "mitsuba_noise_s": noise,
-            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant()}
+            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant(), "machine": machine_info()}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
                                                                  max_depth=args.max_depth, rr_depth=args.rr_depth,
                                                                  light_sampling=args.light_sampling, denoise=False, modalities=("rgb",)))

@@ -19,6 +19,7 @@ import json
 import time
 
 import numpy as np
+from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
 
 
 def main() -> None:
@@ -75,7 +76,7 @@ def main() -> None:
                   f"mean/ref {np.mean(mean):.4f}  RGB {np.median(secs):.3f} s  load {load_s:.2f} s", flush=True)
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"args": vars(args), "rows": rows}, f, indent=2)
+            json.dump({"args": vars(args), "machine": machine_info(), "rows": rows}, f, indent=2)
 
 
 if __name__ == "__main__":

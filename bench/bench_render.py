@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
 
 
 def median(xs: list[float]) -> float:
@@ -233,7 +234,7 @@ def main() -> None:
     dflt = RenderSettings()
     spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.oidn or dflt.denoise_quality
     rr = args.rr_depth or dflt.rr_depth
-    res = {"machine": {"cores": os.cpu_count(), "loadavg_before": os.getloadavg()},
+    res = {"machine": machine_info(),
            "settings": {"preset": args.preset, "height": args.height, "spp": spp, "max_depth": depth, "rr_depth": rr,
                         "oidn": "off" if args.no_denoise else quality}}
     res["frame"] = frame_benchmark(args.preset, args.height, spp, depth, rr, args.frames, quality, not args.no_denoise)

@@ -9,8 +9,12 @@ PYTHON="${PYTHON:-python3}"
 
 have_llvm() {
   [ -n "${DRJIT_LIBLLVM_PATH:-}" ] && [ -f "$DRJIT_LIBLLVM_PATH" ] && return 0
-  ls /usr/lib/x86_64-linux-gnu/libLLVM-1[6-9].so* /usr/lib/x86_64-linux-gnu/libLLVM-2[0-9].so* \
-     /usr/lib/llvm-1[6-9]/lib/libLLVM*.so* /usr/lib/llvm-2[0-9]/lib/libLLVM*.so* >/dev/null 2>&1
+  local f  # any one of these will do (`ls` of them all fails when one pattern matches nothing)
+  for f in /usr/lib/x86_64-linux-gnu/libLLVM-1[6-9].so* /usr/lib/x86_64-linux-gnu/libLLVM-2[0-9].so* \
+           /usr/lib/llvm-1[6-9]/lib/libLLVM*.so* /usr/lib/llvm-2[0-9]/lib/libLLVM*.so*; do
+    [ -e "$f" ] && return 0
+  done
+  return 1
 }
 if ! have_llvm; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
@@ -31,5 +35,5 @@ PIP="$VENV/bin/pip"
   "$PIP" install -q torch==2.13.0
 }
 echo "[bootstrap] installing panosuncg (editable) and its dependencies"
-"$PIP" install -q -e '.[dev]'
+"$PIP" install -q -c scripts/constraints.txt -e '.[dev]'
 touch "$VENV/.bootstrapped"
