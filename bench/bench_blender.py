@@ -260,7 +260,7 @@ def compare(args) -> None:
            "light_sampling": meta.get("light_sampling", "uniform"), "threads": meta["threads"], "mitsuba_s": t_m, "mitsuba_s_runs": timed,
            "cycles_s": t_c, "cycles_s_runs": cyc["cycles_s"], "speedup": t_c / t_m,
            "mitsuba_cpu_s": c_m, "cycles_cpu_s": c_c, "speedup_cpu": c_c / c_m,
-           "blender": cyc["blender"], "variant": meta["variant"], "noise_equal_time": noise,
+           "blender": cyc["blender"], "variant": meta["variant"], "machine": meta.get("machine"), "noise_equal_time": noise,
            "equal_noise": equal_noise, "cycles_over_mitsuba_mean": same_scene}
     print(json.dumps(res, indent=2))
     (out / "compare.json").write_text(json.dumps(res, indent=2))
