@@ -150,6 +150,25 @@ def test_load_detects_tampered_scene_json(tmp_path, tiny):
         load_scene(tmp_path)
 
 
+def test_load_names_the_library_that_changed(tmp_path, tiny):
+    """A new manifold3d once triangulated the walls differently: say which library differs."""
+    import json
+
+    scene = generate_scene(2, tiny)
+    assert set(scene.meta["libraries"]) == {"numpy", "scipy", "shapely", "manifold3d", "trimesh"}
+    save_scene(scene, tmp_path)
+    meta = json.loads((tmp_path / "scene.json").read_text())
+    meta["hashes"] = {k: "0" * len(v) for k, v in meta["hashes"].items()}  # as if made elsewhere
+    meta["libraries"]["manifold3d"] = "0.0.1"
+    (tmp_path / "scene.json").write_text(json.dumps(meta))
+    with pytest.raises(PanosuncgError, match=r"made with manifold3d 0\.0\.1 \(now \d"):
+        load_scene(tmp_path)
+    del meta["libraries"]  # scene.json of an older version: no versions to compare
+    (tmp_path / "scene.json").write_text(json.dumps(meta))
+    with pytest.raises(PanosuncgError, match="another platform"):
+        load_scene(tmp_path)
+
+
 def test_explicit_room_types_and_density(tmp_path):
     path = tmp_path / "flat.toml"
     path.write_text('[layout]\nroom_types = ["kitchen", "bathroom"]\n[furniture]\ndensity = 0.0\n')

@@ -20,6 +20,22 @@ from panosuncg.scenes.model import Door, Room, SceneObject, Window, make_object
 
 GENERATOR = "panosuncg.scenes.procedural"
 GENERATOR_VERSION = "1"
+# The libraries whose arithmetic shapes a generated scene (RNG, polygons, booleans,
+# triangulation, textures): another version of one may give other arrays for a seed.
+GEOMETRY_LIBRARIES = ("numpy", "scipy", "shapely", "manifold3d", "trimesh")
+
+
+def library_versions() -> dict[str, str]:
+    """Installed versions of :data:`GEOMETRY_LIBRARIES` (recorded in scene.json)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in GEOMETRY_LIBRARIES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
 DEFAULT_PRESET = "apartment"
 
 
@@ -185,7 +201,7 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
         objects += f.objects
         instance = f.instance
     meta = {"generator": GENERATOR, "version": GENERATOR_VERSION, "package_version": __version__,
-            "seed": seed, "config": config.model_dump(mode="json")}
+            "libraries": library_versions(), "seed": seed, "config": config.model_dump(mode="json")}
     return Scene(meta, objects, lib.materials, plan.rooms, plan.doors, plan.windows, plan.wall_thickness)
 
 
@@ -246,8 +262,11 @@ def load_scene(scene_dir: str | os.PathLike, verify: bool = True) -> Scene:
             raise PanosuncgError("scene.json needs 'seed' and 'config'", path)
         scene = generate_scene(int(meta["seed"]), config_from_dict(meta["config"], path))
         if verify and "hashes" in meta and meta["hashes"] != scene.content_hash():
-            raise PanosuncgError("regenerated scene differs from the recorded hashes (different numpy or "
-                                 "platform? load_scene(..., verify=False) skips this check)", path)
+            now = scene.meta["libraries"]
+            changed = [f"{k} {v} (now {now.get(k)})" for k, v in meta.get("libraries", {}).items() if now.get(k) != v]
+            why = ("it was made with " + ", ".join(changed)) if changed else "another platform or package version?"
+            raise PanosuncgError(f"regenerated scene differs from the recorded hashes: {why} "
+                                 "(load_scene(..., verify=False) skips this check)", path)
         return scene
     from panosuncg.scenes.importer import IMPORT_GENERATOR, reimport
 
