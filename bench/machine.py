@@ -7,6 +7,7 @@ AVX-512 Xeon (bench/RESULTS.md) while Blender Cycles slowed down less.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 
@@ -16,16 +17,13 @@ def machine_info() -> dict:
     "loadavg": (1, 5, 15 min)}`` of this machine (Linux /proc/cpuinfo; elsewhere the
     model is ``platform.processor()`` and ``simd`` is None)."""
     model, flags = platform.processor() or platform.machine(), set()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                key, _, value = line.partition(":")
-                if key.strip() == "model name":
-                    model = value.strip()
-                elif key.strip() == "flags":
-                    flags = set(value.split())
-                    break
-    except OSError:
-        pass
+    with contextlib.suppress(OSError), open("/proc/cpuinfo") as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            if key.strip() == "model name":
+                model = value.strip()
+            elif key.strip() == "flags":
+                flags = set(value.split())
+                break
     simd = next((s for s in ("avx512f", "avx2", "sse4_2") if s in flags), None)
     return {"cpu": model, "cores": os.cpu_count(), "simd": simd, "loadavg": os.getloadavg()}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from dataclasses import asdict, dataclass, field
@@ -20,13 +21,15 @@ from panosuncg.scenes.model import Door, Room, SceneObject, Window, make_object
 
 GENERATOR = "panosuncg.scenes.procedural"
 GENERATOR_VERSION = "1"
+DEFAULT_PRESET = "apartment"
 # The libraries whose arithmetic shapes a generated scene (RNG, polygons, booleans,
 # triangulation, textures): another version of one may give other arrays for a seed.
 GEOMETRY_LIBRARIES = ("numpy", "scipy", "shapely", "manifold3d", "trimesh")
 
 
+@functools.cache
 def library_versions() -> dict[str, str]:
-    """Installed versions of :data:`GEOMETRY_LIBRARIES` (recorded in scene.json)."""
+    """Installed versions of :data:`GEOMETRY_LIBRARIES` (recorded in scene.json; do not mutate)."""
     from importlib.metadata import PackageNotFoundError, version
 
     out = {}
@@ -36,7 +39,6 @@ def library_versions() -> dict[str, str]:
         except PackageNotFoundError:
             out[name] = "not installed"
     return out
-DEFAULT_PRESET = "apartment"
 
 
 @dataclass
@@ -201,7 +203,7 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
         objects += f.objects
         instance = f.instance
     meta = {"generator": GENERATOR, "version": GENERATOR_VERSION, "package_version": __version__,
-            "libraries": library_versions(), "seed": seed, "config": config.model_dump(mode="json")}
+            "libraries": dict(library_versions()), "seed": seed, "config": config.model_dump(mode="json")}
     return Scene(meta, objects, lib.materials, plan.rooms, plan.doors, plan.windows, plan.wall_thickness)
 
 
