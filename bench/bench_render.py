@@ -14,11 +14,13 @@ Measures, on a generated scene and a planned trajectory:
 - optionally (``--dask``) a small build with 1 and 2 Dask workers (frames/s);
 - the projected core-hours of the ``panosuncg`` preset from the measured frame time;
 - with ``--quality``, how close each path-tracer setting gets to a converged render and
-  how long its RGB stage takes (the table the default quality was chosen from).
+  how long its RGB stage takes (the table the default quality was chosen from);
+- with ``--guides SEED``, the same for the denoiser's guide-ray patterns (``GUIDE_PATTERNS``).
 
 Usage::
 
     .venv/bin/python bench/bench_render.py --preset studio --height 512 --frames 8 [--dask]
+    .venv/bin/python bench/bench_render.py --preset apartment --height 512 --guides 1000
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
                     denoise: bool = True) -> dict:
     from panosuncg import scenes
     from panosuncg.render.build import peak_rss_mib
-    from panosuncg.render.renderer import GUIDE_SPP, FrameRenderer, RenderSettings, write_frame
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings, write_frame
     from panosuncg.render.trajectory import render_frames
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
@@ -74,9 +76,8 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
         r.sensor.set_pose(T)
         color = timed(row, "bare_mi_render", lambda i=i: np.asarray(mi.render(r.scene, seed=i, spp=spp), dtype=np.float32))
         if denoise:
-            aux = timed(row, "guides", lambda i=i: np.asarray(
-                mi.render(r.scene, integrator=r.guides, seed=i, spp=GUIDE_SPP), dtype=np.float32))
-            timed(row, "oidn", lambda color=color, aux=aux: r.denoiser(color, np.clip(aux[..., :3], 0, 1), aux[..., 3:]))
+            aux = timed(row, "guides", lambda T=T: r.guides(T))
+            timed(row, "oidn", lambda color=color, aux=aux: r.denoiser(color, *aux))
         rows.append(row)
     res = {k: median([row[k] for row in rows[2:]]) for k in rows[0]}
 
@@ -139,7 +140,7 @@ def quality_table(preset: str, height: int, ref_spp: int = 512, ref_depth: int =
     """Error of the stored 8-bit sRGB against a converged render, and the RGB stage's time.
 
     For each (spp, max_depth, rr_depth) of ``QUALITY_CONFIGS``, with and without OIDN
-    "fast" (4-spp guides): MAE / RMSE of 8-bit sRGB and SSIM of its grey level against a
+    "fast" (guides from ``GUIDE_OFFSETS``): MAE / RMSE of 8-bit sRGB and SSIM of its grey level against a
     ``ref_spp``-spp, ``max_depth`` ``ref_depth`` render (so the bias of a short
     ``max_depth`` counts as error, as it should), averaged over 2 poses x 2 seeds; wall
     seconds of path tracing + guides + OIDN (median).
@@ -148,7 +149,7 @@ def quality_table(preset: str, height: int, ref_spp: int = 512, ref_depth: int =
 
     from panosuncg import scenes
     from panosuncg.fileio import linear_to_srgb8
-    from panosuncg.render.renderer import GUIDE_SPP, FrameRenderer, RenderSettings
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
     scene = scenes.generate_scene(0, scenes.load_preset(preset))
@@ -173,8 +174,7 @@ def quality_table(preset: str, height: int, ref_spp: int = 512, ref_depth: int =
                     t = time.perf_counter()
                     c = np.asarray(mi.render(r.scene, integrator=integrator, seed=seed + 10 * k, spp=spp), dtype=np.float32)
                     if oidn:
-                        aux = np.asarray(mi.render(r.scene, integrator=r.guides, seed=3, spp=GUIDE_SPP), dtype=np.float32)
-                        c = r.denoiser(c, np.clip(aux[..., :3], 0, 1), aux[..., 3:])
+                        c = r.denoiser(c, *r.guides(T))
                     secs.append(time.perf_counter() - t)
                     img = linear_to_srgb8(np.maximum(c, 0)).astype(float)
                     e = img - refs[k]
@@ -184,6 +184,71 @@ def quality_table(preset: str, height: int, ref_spp: int = 512, ref_depth: int =
             rows.append({"spp": spp, "max_depth": depth, "rr_depth": rr, "oidn": "fast" if oidn else "-",
                          "rgb_stage_s": median(secs), "mae": float(mae), "rmse": float(rmse), "ssim": float(ssim)})
             print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
+# Candidate guide-ray patterns ((x, y) in a pixel); "jittered4" is the 4 random rays per
+# pixel of Mitsuba's aov integrator that the guides used until 2026-12-18.
+GUIDE_PATTERNS = {
+    "centre1": ((0.5, 0.5),),
+    "rooks2": ((0.25, 0.25), (0.75, 0.75)),
+    "rooks3": ((1 / 6, 1 / 2), (1 / 2, 5 / 6), (5 / 6, 1 / 6)),
+    "grid4": ((0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)),
+    "rooks4": ((0.375, 0.125), (0.875, 0.375), (0.625, 0.875), (0.125, 0.625)),
+}
+
+
+def guide_table(preset: str, seed: int, height: int, ref_spp: int = 256) -> list[dict]:
+    """Error of the denoised default-quality frame for each guide pattern, and the guides' time.
+
+    The same 1-spp colour images (2 poses x 2 seeds) are denoised with guides from each of
+    ``GUIDE_PATTERNS`` and from 4 jittered rays; MAE / RMSE of 8-bit sRGB against a
+    ``ref_spp``-spp render with the same integrator (so only the denoising counts as error),
+    and the median seconds of the guides pass.
+    """
+    from panosuncg import scenes
+    from panosuncg.fileio import linear_to_srgb8
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    scene = scenes.generate_scene(seed, scenes.load_preset(preset))
+    d = scenes.to_mitsuba(scene)
+    labels = scenes.shape_labels(d)
+    poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=6, min_frames=4))[0].T_wc[[1, 4]]
+    settings = RenderSettings(height=height, modalities=("rgb",))
+    r = FrameRenderer(d, labels, settings)
+    mi = r.mi
+    refs, colours = [], []
+    for k, T in enumerate(poses):
+        r.sensor.set_pose(T)
+        chunks = [np.asarray(mi.render(r.scene, seed=1000 + j, spp=64)) for j in range(ref_spp // 64)]
+        refs.append(linear_to_srgb8(np.maximum(np.mean(chunks, axis=0), 0)).astype(float))
+        colours += [(k, np.asarray(mi.render(r.scene, seed=s + 10 * k, spp=1), dtype=np.float32)) for s in (7, 8)]
+    aov = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
+
+    def jittered(T, i):
+        r.sensor.set_pose(T)
+        a = np.asarray(mi.render(r.scene, integrator=aov, seed=3 + i, spp=4), dtype=np.float32)
+        return np.clip(a[..., :3], 0, 1), a[..., 3:6]
+
+    rows = []
+    for name in ("jittered4", *GUIDE_PATTERNS):
+        rg = r if name == "jittered4" else FrameRenderer(d, labels, settings, guide_offsets=GUIDE_PATTERNS[name])
+        guides = jittered if name == "jittered4" else (lambda T, i, rg=rg: rg.guides(T))
+        errs = []
+        for i, (k, colour) in enumerate(colours):
+            img = linear_to_srgb8(np.maximum(r.denoiser(colour, *guides(poses[k], i)), 0)).astype(float)
+            e = img - refs[k]
+            errs.append((np.abs(e).mean(), np.sqrt((e**2).mean())))
+        secs = []
+        for i in range(8):
+            t = time.perf_counter()
+            guides(poses[i % 2], i)
+            secs.append(time.perf_counter() - t)
+        mae, rmse = np.mean(errs, axis=0)
+        rows.append({"guides": name, "rays": 4 if name == "jittered4" else len(GUIDE_PATTERNS[name]),
+                     "mae": float(mae), "rmse": float(rmse), "guides_s": median(secs[2:])})
+        print(json.dumps(rows[-1]), flush=True)
     return rows
 
 
@@ -220,14 +285,16 @@ def main() -> None:
     ap.add_argument("--dask", action="store_true", help="also measure Dask scaling 1 -> 2 workers")
     ap.add_argument("--quality", action="store_true",
                     help="only the quality table: error vs a converged render at --height for QUALITY_CONFIGS")
+    ap.add_argument("--guides", type=int, default=None, metavar="SEED",
+                    help="only the guide-ray table: scene SEED of --preset at --height, each GUIDE_PATTERNS entry")
     ap.add_argument("--json", default=None, help="write results here")
     args = ap.parse_args()
 
     from panosuncg.render.config import load_build_config
     from panosuncg.render.renderer import RenderSettings
 
-    if args.quality:
-        rows = quality_table(args.preset, args.height)
+    if args.quality or args.guides is not None:
+        rows = quality_table(args.preset, args.height) if args.quality else guide_table(args.preset, args.guides, args.height)
         if args.json:
             Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
         return

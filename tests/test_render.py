@@ -215,6 +215,44 @@ def test_rgb_denoised_is_closer_to_reference_and_deterministic(room):
     np.testing.assert_array_equal(den_r.rgb(T, 2), den)  # same seed, same image (llvm)
 
 
+def test_guides_average_the_first_hits_at_the_fixed_sub_pixel_positions(room):
+    """Albedo guides = mean reflectance of the triangles an independent Embree cast hits at
+    each of the guide offsets; normals are unit where all the rays hit one flat wall; no
+    randomness (two calls agree bit for bit)."""
+    from panosuncg.geometry.equirect import angles_to_rays, pixels_to_angles
+    from panosuncg.render.mesh import box_room
+
+    d, labels, twin = room
+    parts, _ = box_room()
+    colour = np.concatenate([np.tile(col, (len(m.faces), 1)) for m, col, _ in parts.values()])
+    lamp = np.concatenate([np.full(len(m.faces), e is not None) for m, _, e in parts.values()])
+    offsets = ((0.1, 0.3), (0.6, 0.9), (0.85, 0.05))
+    r = FrameRenderer(d, labels, RenderSettings(height=32), guide_offsets=offsets)
+    T = random_poses(1, seed=5)[0]
+    albedo, normal = r.guides(T)
+    assert albedo.shape == normal.shape == (32, 64, 3)
+    v, u = np.mgrid[0:32, 0:64].astype(np.float64)
+    expect, faces = 0.0, []
+    for ox, oy in offsets:
+        lon, lat = pixels_to_angles(torch.from_numpy(u + ox - 0.5), torch.from_numpy(v + oy - 0.5), 32)
+        _, face, _ = embree_cast(twin, T, angles_to_rays(lon, lat).numpy())
+        assert (face >= 0).all()
+        expect = expect + colour[face].reshape(32, 64, 3) / len(offsets)
+        faces.append(face.reshape(32, 64))
+    ok = ~np.any([lamp[f] for f in faces], axis=0)  # Mitsuba's lamp is a rectangle of its own BSDF
+    assert ok.mean() > 0.9
+    np.testing.assert_allclose(albedo[ok], expect[ok], atol=2e-3)
+    # Where every ray hits the same triangle the normal is that triangle's (flat walls, boxes).
+    one = ok & (faces[0] == faces[1]) & (faces[1] == faces[2])
+    assert one.mean() > 0.5
+    np.testing.assert_allclose(normal[one], twin.face_normals[faces[0][one]], atol=1e-4)
+    a2, n2 = r.guides(T)
+    np.testing.assert_array_equal(a2, albedo)
+    np.testing.assert_array_equal(n2, normal)
+    with pytest.raises(PanosuncgError, match="guide_offsets"):
+        FrameRenderer(d, labels, RenderSettings(height=8), guide_offsets=((0.5, 1.0),))
+
+
 @pytest.mark.parametrize("camera", ["equirect", "cubemap"])
 def test_write_frame_layout_and_dtypes(room, tmp_path, camera):
     d, labels, _ = room

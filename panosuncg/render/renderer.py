@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import gc
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,9 +35,13 @@ MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
 GEOMETRY = ("depth", "normal", "semantic", "instance")
 LIGHT_SAMPLING = ("grid", "uniform")
 _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
-# Samples per pixel of the denoiser's first-hit albedo/normal guides, whatever the RGB spp:
-# anti-aliased guides keep textures sharp even under a 1-spp colour image (measured, bench/).
-GUIDE_SPP = 4
+# Where in each pixel ((x, y) in [0, 1)^2, x right, y down) the denoiser's first-hit
+# albedo/normal guides are traced, whatever the RGB spp: two fixed rays on the diagonal
+# (2-rooks: one per row and column of a 2x2 grid). Anti-aliased guides keep textures sharp
+# under a 1-spp colour image, and fixed positions make them noise-free: these 2 rays give a
+# lower error after denoising than the 4 jittered rays used before, in 40 % of the time
+# (bench/RESULTS.md, "Guide rays").
+GUIDE_OFFSETS = ((0.25, 0.25), (0.75, 0.75))
 
 
 @dataclass(frozen=True)
@@ -45,7 +49,7 @@ class RenderSettings:
     """How frames are rendered.
 
     The default quality (1 spp, ``max_depth`` 8, Russian roulette from the first bounce,
-    OIDN "fast" on 4-spp guides) was chosen by measurement: against a converged render it
+    OIDN "fast" on guides from ``GUIDE_OFFSETS``) was chosen by measurement: against a converged render it
     has half the 8-bit error of 4 spp at ``max_depth`` 4 in less than half the time
     (bench/RESULTS.md, "Choosing the default quality").
 
@@ -259,10 +263,12 @@ class FrameRenderer:
             :func:`panosuncg.render.build.configure_threads`).
         freeze: run the per-frame kernels under ``dr.freeze`` (removes ~60-80 ms of
             Python tracing per Mitsuba call; off only to debug).
+        guide_offsets: sub-pixel positions of the denoiser's guide rays (``GUIDE_OFFSETS``).
     """
 
     def __init__(self, scene_dict: Mapping, shape_labels: Mapping[str, tuple[int, int]],
-                 settings: RenderSettings | None = None, threads: int | None = None, freeze: bool = True):
+                 settings: RenderSettings | None = None, threads: int | None = None, freeze: bool = True,
+                 guide_offsets: Sequence[tuple[float, float]] = GUIDE_OFFSETS):
         mi = self.mi = mitsuba()
         import drjit as dr
 
@@ -283,12 +289,12 @@ class FrameRenderer:
         self.sensor = self.scene.sensors()[0]
         if s.light_sampling == "grid" and len(self.scene.emitters()) > 1:
             self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
-        self.denoiser = self.guides = None
+        self.denoiser = None
+        self.guide_offsets = tuple((float(x), float(y)) for x, y in guide_offsets)
+        if not self.guide_offsets or not all(0 <= v < 1 for o in self.guide_offsets for v in o):
+            raise PanosuncgError(f"guide_offsets must be (x, y) pairs in [0, 1), got {guide_offsets!r}")
         if s.denoise and "rgb" in s.modalities:
             self.denoiser = Denoiser(s.denoise_quality, threads)
-            # Guides in their own pass: first-hit albedo and shading normal are cheap, while
-            # nesting the path tracer inside the aov integrator would slow it ~2.5x.
-            self.guides = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
 
         # Shape registry id -> labels (registry ids are small integers; 0 = no shape).
         shapes = self.scene.shapes()
@@ -333,9 +339,22 @@ class FrameRenderer:
         self.sensor.origin, self.sensor.rot = origin, rot
         return self.mi.render(scene, seed=seed, spp=self.settings.spp)
 
-    def _guides_kernel(self, scene, integrator, origin, rot, seed):
+    def _guides_kernel(self, scene, origin, rot, p):
+        # First-hit albedo and shading normal, as Mitsuba's aov integrator computes them, in
+        # a pass of their own: nesting the path tracer inside the aov integrator would slow
+        # it ~2.5x.
+        mi, dr = self.mi, self.dr
         self.sensor.origin, self.sensor.rot = origin, rot
-        return self.mi.render(scene, integrator=integrator, seed=seed, spp=GUIDE_SPP)
+        fh, fw = self.settings.film_size
+        albedo, normal = mi.Color3f(0.0), mi.Vector3f(0.0)
+        for ox, oy in self.guide_offsets:
+            ray = self.sensor.world_rays(mi.Point2f(p.x + (ox - 0.5) / fw, p.y + (oy - 0.5) / fh))
+            si = scene.ray_intersect(ray, mi.RayFlags.Minimal | mi.RayFlags.UV | mi.RayFlags.ShadingFrame, True)
+            valid = si.is_valid()
+            albedo += dr.select(valid, si.bsdf(ray).eval_diffuse_reflectance(si, valid), 0.0)
+            normal += dr.select(valid, si.sh_frame.n, 0.0)
+        k = 1.0 / len(self.guide_offsets)
+        return dr.ravel(dr.clip(albedo * k, 0.0, 1.0)), dr.ravel(normal * k)
 
     @property
     def recordings(self) -> dict[str, int | None]:
@@ -369,6 +388,22 @@ class FrameRenderer:
         }
         return {k: self._image(v) for k, v in out.items()}
 
+    def guides(self, T_wc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The denoiser's guides for one pose: first-hit albedo and shading normal, each the
+        mean of the rays at ``guide_offsets`` in every pixel (0 where a ray escapes).
+
+        Args:
+            T_wc: [4, 4] camera-to-world pose (OpenCV camera frame).
+        Returns:
+            ``(albedo, normal)``, float32 [fh, fw, 3] each in film layout: albedo in [0, 1],
+            normal in world coordinates (not unit length where the rays hit different faces).
+        """
+        self.sensor.set_pose(T_wc)
+        albedo, normal = self._guides_fn(self.scene, self.sensor.origin, self.sensor.rot, self._pixel_centres)
+        fh, fw = self.settings.film_size
+        return (np.asarray(albedo, dtype=np.float32).reshape(fh, fw, 3),
+                np.asarray(normal, dtype=np.float32).reshape(fh, fw, 3))
+
     def _linear_film(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Linear RGB float32 [fh, fw, 3] in film layout: path traced, denoised if enabled."""
         self.sensor.set_pose(T_wc)
@@ -377,8 +412,7 @@ class FrameRenderer:
         args = (self.scene, self.sensor.origin, self.sensor.rot, seed_var)
         color = np.asarray(self._rgb_fn(*args), dtype=np.float32)
         if self.denoiser is not None:
-            aux = np.asarray(self._guides_fn(args[0], self.guides, *args[1:]), dtype=np.float32)
-            color = self.denoiser(color, np.clip(aux[..., 0:3], 0, 1), aux[..., 3:6])
+            color = self.denoiser(color, *self.guides(T_wc))
         return np.maximum(color, 0.0, out=_aligned_empty(color.shape))  # aligned: see srgb8
 
     def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
