@@ -233,8 +233,11 @@ def guide_table(preset: str, seed: int, height: int, ref_spp: int = 256) -> list
 
     rows = []
     for name in ("jittered4", *GUIDE_PATTERNS):
-        rg = r if name == "jittered4" else FrameRenderer(d, labels, settings, guide_offsets=GUIDE_PATTERNS[name])
-        guides = jittered if name == "jittered4" else (lambda T, i, rg=rg: rg.guides(T))
+        if name == "jittered4":
+            guides, rays = jittered, 4
+        else:
+            rg = FrameRenderer(d, labels, settings, guide_offsets=GUIDE_PATTERNS[name])
+            guides, rays = (lambda T, i, rg=rg: rg.guides(T)), len(GUIDE_PATTERNS[name])
         errs = []
         for i, (k, colour) in enumerate(colours):
             img = linear_to_srgb8(np.maximum(r.denoiser(colour, *guides(poses[k], i)), 0)).astype(float)
@@ -246,8 +249,7 @@ def guide_table(preset: str, seed: int, height: int, ref_spp: int = 256) -> list
             guides(poses[i % 2], i)
             secs.append(time.perf_counter() - t)
         mae, rmse = np.mean(errs, axis=0)
-        rows.append({"guides": name, "rays": 4 if name == "jittered4" else len(GUIDE_PATTERNS[name]),
-                     "mae": float(mae), "rmse": float(rmse), "guides_s": median(secs[2:])})
+        rows.append({"guides": name, "rays": rays, "mae": float(mae), "rmse": float(rmse), "guides_s": median(secs[2:])})
         print(json.dumps(rows[-1]), flush=True)
     return rows
 

@@ -217,8 +217,8 @@ def test_rgb_denoised_is_closer_to_reference_and_deterministic(room):
 
 def test_guides_average_the_first_hits_at_the_fixed_sub_pixel_positions(room):
     """Albedo guides = mean reflectance of the triangles an independent Embree cast hits at
-    each of the guide offsets; normals are unit where all the rays hit one flat wall; no
-    randomness (two calls agree bit for bit)."""
+    each of the guide offsets; the normal is that triangle's where all the rays of a pixel
+    hit the same one; no randomness (two calls agree bit for bit)."""
     from panosuncg.geometry.equirect import angles_to_rays, pixels_to_angles
     from panosuncg.render.mesh import box_room
 
