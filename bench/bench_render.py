@@ -198,10 +198,10 @@ GUIDE_PATTERNS = {
 }
 
 
-def guide_table(preset: str, seed: int, height: int, ref_spp: int = 256) -> list[dict]:
-    """Error of the denoised default-quality frame for each guide pattern, and the guides' time.
+def guide_table(preset: str, seed: int, height: int, spp: int = 1, ref_spp: int = 256) -> list[dict]:
+    """Error of the denoised frame for each guide pattern, and the guides' time.
 
-    The same 1-spp colour images (2 poses x 2 seeds) are denoised with guides from each of
+    The same ``spp``-spp colour images (2 poses x 2 seeds) are denoised with guides from each of
     ``GUIDE_PATTERNS`` and from 4 jittered rays; MAE / RMSE of 8-bit sRGB against a
     ``ref_spp``-spp render with the same integrator (so only the denoising counts as error),
     and the median seconds of the guides pass.
@@ -223,7 +223,7 @@ def guide_table(preset: str, seed: int, height: int, ref_spp: int = 256) -> list
         r.sensor.set_pose(T)
         chunks = [np.asarray(mi.render(r.scene, seed=1000 + j, spp=64)) for j in range(ref_spp // 64)]
         refs.append(linear_to_srgb8(np.maximum(np.mean(chunks, axis=0), 0)).astype(float))
-        colours += [(k, np.asarray(mi.render(r.scene, seed=s + 10 * k, spp=1), dtype=np.float32)) for s in (7, 8)]
+        colours += [(k, np.asarray(mi.render(r.scene, seed=s + 10 * k, spp=spp), dtype=np.float32)) for s in (7, 8)]
     aov = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
 
     def jittered(T, i):
@@ -288,7 +288,7 @@ def main() -> None:
     ap.add_argument("--quality", action="store_true",
                     help="only the quality table: error vs a converged render at --height for QUALITY_CONFIGS")
     ap.add_argument("--guides", type=int, default=None, metavar="SEED",
-                    help="only the guide-ray table: scene SEED of --preset at --height, each GUIDE_PATTERNS entry")
+                    help="only the guide-ray table: scene SEED of --preset at --height and --spp, each GUIDE_PATTERNS entry")
     ap.add_argument("--json", default=None, help="write results here")
     args = ap.parse_args()
 
@@ -296,7 +296,8 @@ def main() -> None:
     from panosuncg.render.renderer import RenderSettings
 
     if args.quality or args.guides is not None:
-        rows = quality_table(args.preset, args.height) if args.quality else guide_table(args.preset, args.guides, args.height)
+        rows = (quality_table(args.preset, args.height) if args.quality
+                else guide_table(args.preset, args.guides, args.height, args.spp or RenderSettings().spp))
         if args.json:
             Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
         return

@@ -36,12 +36,12 @@ GEOMETRY = ("depth", "normal", "semantic", "instance")
 LIGHT_SAMPLING = ("grid", "uniform")
 _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
 # Where in each pixel ((x, y) in [0, 1)^2, x right, y down) the denoiser's first-hit
-# albedo/normal guides are traced, whatever the RGB spp: two fixed rays on the diagonal
-# (2-rooks: one per row and column of a 2x2 grid). Anti-aliased guides keep textures sharp
-# under a 1-spp colour image, and fixed positions make them noise-free: these 2 rays give a
-# lower error after denoising than the 4 jittered rays used before, in 40 % of the time
-# (bench/RESULTS.md, "Guide rays").
-GUIDE_OFFSETS = ((0.25, 0.25), (0.75, 0.75))
+# albedo/normal guides are traced, whatever the RGB spp: three fixed rays, one per row and
+# column of a 3x3 grid (3-rooks). Anti-aliased guides keep textures sharp under a 1-spp
+# colour image, and fixed positions make them noise-free: these 3 rays give less error after
+# denoising than the 4 jittered rays used before, in 60 % of the time (bench/RESULTS.md,
+# "Guide rays"; 2 fixed rays were faster still but up to 2 % worse at low resolutions).
+GUIDE_OFFSETS = ((1 / 6, 1 / 2), (1 / 2, 5 / 6), (5 / 6, 1 / 6))
 
 
 @dataclass(frozen=True)
