@@ -263,7 +263,8 @@ class FrameRenderer:
             :func:`panosuncg.render.build.configure_threads`).
         freeze: run the per-frame kernels under ``dr.freeze`` (removes ~60-80 ms of
             Python tracing per Mitsuba call; off only to debug).
-        guide_offsets: sub-pixel positions of the denoiser's guide rays (``GUIDE_OFFSETS``).
+        guide_offsets: sub-pixel positions of the denoiser's guide rays (``GUIDE_OFFSETS``);
+            fixed for the renderer's life (the frozen guides kernel records them).
     """
 
     def __init__(self, scene_dict: Mapping, shape_labels: Mapping[str, tuple[int, int]],
@@ -290,8 +291,8 @@ class FrameRenderer:
         if s.light_sampling == "grid" and len(self.scene.emitters()) > 1:
             self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
         self.denoiser = None
-        self.guide_offsets = tuple((float(x), float(y)) for x, y in guide_offsets)
-        if not self.guide_offsets or not all(0 <= v < 1 for o in self.guide_offsets for v in o):
+        self._guide_offsets = tuple((float(x), float(y)) for x, y in guide_offsets)
+        if not self._guide_offsets or not all(0 <= v < 1 for o in self._guide_offsets for v in o):
             raise PanosuncgError(f"guide_offsets must be (x, y) pairs in [0, 1), got {guide_offsets!r}")
         if s.denoise and "rgb" in s.modalities:
             self.denoiser = Denoiser(s.denoise_quality, threads)
@@ -347,13 +348,13 @@ class FrameRenderer:
         self.sensor.origin, self.sensor.rot = origin, rot
         fh, fw = self.settings.film_size
         albedo, normal = mi.Color3f(0.0), mi.Vector3f(0.0)
-        for ox, oy in self.guide_offsets:
+        for ox, oy in self._guide_offsets:
             ray = self.sensor.world_rays(mi.Point2f(p.x + (ox - 0.5) / fw, p.y + (oy - 0.5) / fh))
             si = scene.ray_intersect(ray, mi.RayFlags.Minimal | mi.RayFlags.UV | mi.RayFlags.ShadingFrame, True)
             valid = si.is_valid()
             albedo += dr.select(valid, si.bsdf(ray).eval_diffuse_reflectance(si, valid), 0.0)
             normal += dr.select(valid, si.sh_frame.n, 0.0)
-        k = 1.0 / len(self.guide_offsets)
+        k = 1.0 / len(self._guide_offsets)
         return dr.ravel(dr.clip(albedo * k, 0.0, 1.0)), dr.ravel(normal * k)
 
     @property
@@ -390,7 +391,7 @@ class FrameRenderer:
 
     def guides(self, T_wc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The denoiser's guides for one pose: first-hit albedo and shading normal, each the
-        mean of the rays at ``guide_offsets`` in every pixel (0 where a ray escapes).
+        mean of the rays at the ``guide_offsets`` in every pixel (0 where a ray escapes).
 
         Args:
             T_wc: [4, 4] camera-to-world pose (OpenCV camera frame).
