@@ -3,7 +3,8 @@
 Checked: with the uniform choice it reproduces Mitsuba's ``path`` image bit for bit; the
 voxel grid is a valid distribution that favours the light of the room a point is in;
 with the grid the image keeps its mean (unbiased) and has less noise in a multi-room
-apartment."""
+apartment; sampling the chosen emitter from the integrator's own triangle table gives
+Mitsuba's emitter samples and the same image."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from panosuncg import scenes
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import linear_to_srgb8
-from panosuncg.render.integrator import light_grid, register_integrators
+from panosuncg.render.integrator import emitter_triangles, light_grid, register_integrators
 from panosuncg.render.renderer import RenderSettings
 from panosuncg.render.sensors import register_sensors, sensor_dict
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
@@ -99,6 +100,60 @@ def test_grid_keeps_the_mean_and_lowers_noise(apartment):
     srgb = linear_to_srgb8(ref).astype(np.float64)
     noise = {k: np.mean([np.sqrt(np.mean((linear_to_srgb8(i) - srgb) ** 2)) for i in v]) for k, v in imgs.items()}
     assert noise["grid"] < 0.8 * noise["uniform"], noise
+
+
+def test_emitter_triangles_partition_each_emitter_by_area(apartment):
+    _, d, T = apartment
+    mi = mitsuba()
+    sc = load(d, T, "panosuncg_path")
+    t = emitter_triangles(mi, sc)
+    emitters = sc.emitters()
+    np.testing.assert_allclose(t["area"], [e.get_shape().surface_area()[0] for e in emitters], rtol=1e-5)
+    for e in range(len(emitters)):
+        lo, hi = t["cdf_lo"][t["emitter"] == e], t["cdf_hi"][t["emitter"] == e]
+        assert lo[0] == 0 and hi[-1] == 1 and np.all(lo[1:] == hi[:-1]) and np.all(hi >= lo)
+        area = 0.5 * np.linalg.norm(np.cross(t["e1"], t["e2"]), axis=1)[t["emitter"] == e]
+        np.testing.assert_allclose(hi - lo, area / area.sum(), atol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(t["n"], axis=1), 1.0, atol=1e-6)
+    # A constant environment is no mesh: the integrator leaves emitter sampling to Mitsuba.
+    assert emitter_triangles(mi, load(scenes.to_mitsuba(apartment[0], environment=True), T, "panosuncg_path")) is None
+
+
+def test_triangle_table_samples_are_mitsubas(apartment):
+    """The table reproduces ``emitter.sample_direction`` sample for sample, so the image with
+    it equals the image with Mitsuba's emitter calls (same grid, same seed)."""
+    _, d, T = apartment
+    mi = mitsuba()
+    import drjit as dr
+
+    sc = load(d, T, "panosuncg_path")
+    g = light_grid(mi, sc)
+    sc.integrator().set_light_grid(g)
+    n = 4096
+    sampler = mi.load_dict({"type": "independent"})
+    sampler.seed(7, n)
+    b = sc.bbox()
+    it = dr.zeros(mi.SurfaceInteraction3f, n)
+    it.p = mi.Point3f(*[b.min[a] + (b.max[a] - b.min[a]) * sampler.next_1d() for a in range(3)])
+    for e, emitter in enumerate(sc.emitters()):
+        u = sampler.next_2d()
+        ds_m, spec_m = emitter.sample_direction(it, u, True)
+        ds_o, spec_o = sc.integrator()._sample_triangles(sc, it, mi.UInt32(e), u, True)
+        np.testing.assert_allclose(np.array(ds_o.p), np.array(ds_m.p), atol=2e-5)
+        faces = np.array(spec_m).max(0) > 0  # Mitsuba: zero radiance where the light faces away
+        assert 0 < faces.sum() and np.array_equal(np.array(ds_o.pdf) > 0, faces)
+        np.testing.assert_allclose(np.array(ds_o.pdf)[faces], np.array(ds_m.pdf)[faces], rtol=1e-4)
+        np.testing.assert_allclose(np.array(spec_o)[:, faces], np.array(spec_m)[:, faces], rtol=2e-3)
+        np.testing.assert_allclose(np.array(emitter.pdf_direction(it, ds_o, True))[faces],
+                                   np.array(ds_o.pdf)[faces], rtol=1e-5)
+
+    mitsubas = load(d, T, "panosuncg_path", height=32, spp=16)
+    mitsubas.integrator().set_light_grid(dict(g, triangles=None))
+    table = load(d, T, "panosuncg_path", height=32, spp=16)
+    table.integrator().set_light_grid(g)
+    a, b = render(table, 3), render(mitsubas, 3)
+    assert a.mean() > 0.1
+    np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
 
 
 def test_renderer_uses_the_grid_by_default(apartment):

@@ -16,6 +16,13 @@ random points of the voxel to random points of each emitter, and mixed with the 
 so every emitter keeps a non-zero probability everywhere: the estimator stays unbiased
 (tested: image means agree with Mitsuba's ``path``), only its variance changes.
 
+When every emitter is an ``area`` emitter on a triangle mesh (all of panosuncg's scenes),
+the chosen emitter is also sampled here, from a flat table of its triangles
+(:func:`emitter_triangles`): uniformly by area, as Mitsuba's ``Mesh::sample_position``
+does, but without Mitsuba's virtual emitter and shape calls, which made up about a fifth
+of a path-traced frame (bench/RESULTS.md). The MIS weight of a light hit by a BSDF ray uses
+the same table, so the two strategies' densities stay consistent.
+
 All arrays are Dr.Jit arrays of the active Mitsuba variant; positions are world metres.
 """
 
@@ -97,7 +104,61 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
     index = np.zeros(int(reg.max(initial=0)) + 1, np.int32)
     index[reg] = np.arange(n, dtype=np.int32)
     return {"lo": lo, "cell": cell, "dims": dims, "n": n, "pmf": pmf.astype(np.float32).ravel(),
-            "cdf": cdf.astype(np.float32).ravel(), "index": index}
+            "cdf": cdf.astype(np.float32).ravel(), "index": index, "triangles": emitter_triangles(mi, scene)}
+
+
+def emitter_triangles(mi: ModuleType, scene) -> dict | None:
+    """The triangles of ``scene``'s emitters as flat arrays, for sampling them by area.
+
+    Returns:
+        ``None`` unless every emitter is attached to a ``mi.Mesh`` of non-zero area
+        without vertex normals (an ``area`` emitter; otherwise the integrator leaves
+        sampling to Mitsuba). Otherwise, for
+        the T triangles of all emitters in ``scene.emitters()`` order: ``"emitter"``
+        uint32 [T] (index of the triangle's emitter), ``"cdf_lo"`` / ``"cdf_hi"`` float32
+        [T] (the triangle's share of its emitter's area as an interval of [0, 1], the
+        last one of each emitter ending exactly at 1), ``"p0"``, ``"e1"``, ``"e2"``,
+        ``"n"`` float32 [T, 3] (first vertex, the two edges from it, the unit normal on
+        the emitting side; world metres), ``"uv"`` float32 [T, 6] (texture coordinates
+        of the three vertices; barycentrics when the mesh has none) and ``"area"``
+        float32 [E] (each emitter's total area, m^2).
+    """
+    rows: dict[str, list[np.ndarray]] = {k: [] for k in ("emitter", "cdf_lo", "cdf_hi", "p0", "e1", "e2", "n", "uv")}
+    area = []
+    for e, emitter in enumerate(scene.emitters()):
+        shape = emitter.get_shape()
+        if not isinstance(shape, mi.Mesh) or shape.has_vertex_normals():
+            return None  # (the MIS pdf of a light hit takes the hit's normal for the face normal)
+        params = mi.traverse(shape)
+        v = np.asarray(params["vertex_positions"], dtype=np.float64).reshape(-1, 3)
+        f = np.asarray(params["faces"], dtype=np.int64).reshape(-1, 3)
+        p0, e1, e2 = v[f[:, 0]], v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]
+        cross = np.cross(e1, e2)
+        a = 0.5 * np.linalg.norm(cross, axis=1)
+        if not a.sum() > 0:
+            return None
+        if shape.has_vertex_texcoords():
+            uv = np.asarray(params["vertex_texcoords"], dtype=np.float64).reshape(-1, 2)[f].reshape(-1, 6)
+        else:  # Mitsuba's convention: uv = barycentrics (b1, b2)
+            uv = np.tile([0.0, 0.0, 1.0, 0.0, 0.0, 1.0], (len(f), 1))
+        cdf = np.cumsum(a) / a.sum()
+        cdf[-1] = 1.0
+        rows["emitter"].append(np.full(len(f), e, np.uint32))
+        rows["cdf_lo"].append(np.concatenate([[0.0], cdf[:-1]]))
+        rows["cdf_hi"].append(cdf)
+        rows["p0"].append(p0)
+        rows["e1"].append(e1)
+        rows["e2"].append(e2)
+        # Zero-area triangles are never chosen (empty cdf interval); any unit normal will do.
+        n = np.divide(cross, 2 * a[:, None], out=np.tile([0.0, 0.0, 1.0], (len(f), 1)), where=a[:, None] > 0)
+        rows["n"].append(-n if shape.has_flipped_normals() else n)
+        rows["uv"].append(uv)
+        area.append(a.sum())
+    if not area:
+        return None
+    out = {k: np.concatenate(v).astype(np.uint32 if k == "emitter" else np.float32) for k, v in rows.items()}
+    out["area"] = np.asarray(area, np.float32)
+    return out
 
 
 def _make_class(mi: ModuleType) -> type:
@@ -115,7 +176,7 @@ def _make_class(mi: ModuleType) -> type:
             super().__init__(props)
             self.max_depth = int(props.get("max_depth", 8))
             self.rr_depth = int(props.get("rr_depth", 1))
-            self.grid = None
+            self.grid, self._tri = None, None
             self._mi, self._dr = mi, dr  # dr.syntax rewrites `sample` without this closure
 
         @staticmethod
@@ -126,10 +187,13 @@ def _make_class(mi: ModuleType) -> type:
             return dr.detach(dr.select(dr.isfinite(w), w, 0.0))
 
         def set_light_grid(self, grid: dict | None) -> None:
-            self.grid = grid
+            self.grid, self._tri = grid, None
             if grid is not None:
                 self._pmf, self._cdf = mi.Float(grid["pmf"]), mi.Float(grid["cdf"])
                 self._index = mi.UInt32(grid["index"].astype(np.uint32))
+                if grid.get("triangles") is not None:
+                    self._tri = {k: mi.UInt32(v) if v.dtype == np.uint32 else mi.Float(v.ravel())
+                                 for k, v in grid["triangles"].items()}
 
         def _row(self, p, n):
             """First pmf/cdf entry of the row for points ``p`` facing ``n`` (mi.Point3f, mi.Vector3f)."""
@@ -157,13 +221,52 @@ def _make_class(mi: ModuleType) -> type:
             pmf = dr.gather(mi.Float, self._pmf, row + e, active)
             below = dr.select(e > 0, dr.gather(mi.Float, self._cdf, row + e - 1, active & (e > 0)), 0.0)
             sample = mi.Point2f(dr.clip((sample.x - below) / pmf, 0.0, dr.one_minus_epsilon(mi.Float)), sample.y)
-            emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), e, active)
-            ds, spec = emitter.sample_direction(si, sample, active)
+            if self._tri is None:
+                emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), e, active)
+                ds, spec = emitter.sample_direction(si, sample, active)
+            else:
+                ds, spec = self._sample_triangles(scene, si, e, sample, active)
             active &= ds.pdf != 0.0
             ds.pdf *= pmf
             spec *= dr.rcp(pmf)
             occluded = scene.ray_test(si.spawn_ray_to(ds.p), active)
             return ds, dr.select(active & ~occluded, spec, 0.0)
+
+        def _sample_triangles(self, scene, it, e, sample, active):
+            """``emitter.sample_direction(it, sample, active)`` of emitter ``e`` (a
+            ``mi.UInt32`` index into ``scene.emitters()``), from :func:`emitter_triangles`:
+            a triangle by area, then a uniform point on it. Returns the direction sample
+            (solid-angle ``pdf``) and radiance / pdf, zero where the point faces away."""
+            t = self._tri
+            y = sample.y  # as Mesh::sample_position: y picks the triangle and is reused
+            em, hi = t["emitter"], t["cdf_hi"]
+            tri = dr.binary_search(0, dr.width(em) - 1, lambda i: (dr.gather(mi.UInt32, em, i, active) < e) | (
+                (dr.gather(mi.UInt32, em, i, active) == e) & (dr.gather(mi.Float, hi, i, active) <= y)))
+            lo, hi = dr.gather(mi.Float, t["cdf_lo"], tri, active), dr.gather(mi.Float, hi, tri, active)
+            b = mi.warp.square_to_uniform_triangle(
+                mi.Point2f(sample.x, dr.clip((y - lo) / (hi - lo), 0.0, dr.one_minus_epsilon(mi.Float))))
+            n = dr.gather(mi.Normal3f, t["n"], tri, active)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = (dr.gather(mi.Point3f, t["p0"], tri, active) + dr.gather(mi.Vector3f, t["e1"], tri, active) * b.x
+                    + dr.gather(mi.Vector3f, t["e2"], tri, active) * b.y)
+            ds.n, ds.time = n, it.time
+            uv = dr.gather(mi.ArrayXf, t["uv"], tri, active, shape=(6, dr.width(tri)))
+            ds.uv = mi.Point2f(uv[0] + (uv[2] - uv[0]) * b.x + (uv[4] - uv[0]) * b.y,
+                               uv[1] + (uv[3] - uv[1]) * b.x + (uv[5] - uv[1]) * b.y)
+            d = ds.p - it.p
+            dist2 = dr.squared_norm(d)
+            ds.dist = dr.sqrt(dist2)
+            ds.d = d / ds.dist
+            cos = -dr.dot(ds.d, n)
+            pdf = dist2 / (cos * dr.gather(mi.Float, t["area"], e, active))
+            active &= (cos > 0) & dr.isfinite(pdf)
+            ds.pdf = dr.select(active, pdf, 0.0)
+            ds.emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), e, active)
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.p, si.n, si.uv, si.time, si.wavelengths = ds.p, n, ds.uv, it.time, it.wavelengths
+            si.sh_frame = mi.Frame3f(n)
+            si.wi = si.sh_frame.to_local(-ds.d)
+            return ds, dr.select(active, ds.emitter.eval(si, active) / ds.pdf, 0.0)
 
         def _pdf_emitter_direction(self, scene, ref, ds, active):
             """``scene.pdf_emitter_direction(ref, ds, active)`` for the grid's choice at ``ref``
@@ -172,7 +275,11 @@ def _make_class(mi: ModuleType) -> type:
                 return scene.pdf_emitter_direction(ref, ds, active)
             e = dr.gather(mi.UInt32, self._index, dr.reinterpret_array(mi.UInt32, ds.emitter), active)
             pmf = dr.gather(mi.Float, self._pmf, self._row(ref.p, ref.n) + e, active)
-            return dr.select(active, ds.emitter.pdf_direction(ref, ds, active) * pmf, 0.0)
+            if self._tri is None:
+                pdf = ds.emitter.pdf_direction(ref, ds, active)
+            else:  # by area, as _sample_triangles; ds.n is the face normal (no vertex normals)
+                pdf = dr.square(ds.dist) / (dr.abs_dot(ds.d, ds.n) * dr.gather(mi.Float, self._tri["area"], e, active))
+            return dr.select(active & dr.isfinite(pdf), pdf * pmf, 0.0)
 
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
