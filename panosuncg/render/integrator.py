@@ -19,9 +19,10 @@ so every emitter keeps a non-zero probability everywhere: the estimator stays un
 When every emitter is an ``area`` emitter on a triangle mesh (all of panosuncg's scenes),
 the chosen emitter is also sampled here, from a flat table of its triangles
 (:func:`emitter_triangles`): uniformly by area, as Mitsuba's ``Mesh::sample_position``
-does, but without Mitsuba's virtual emitter and shape calls, which made up about a fifth
-of a path-traced frame (bench/RESULTS.md). The MIS weight of a light hit by a BSDF ray uses
-the same table, so the two strategies' densities stay consistent.
+does and drawing the same points, but without Mitsuba's virtual emitter and shape calls:
+12 % less time at full path length, no change with Russian roulette from the first bounce
+(bench/RESULTS.md). The MIS weight of a light hit by a BSDF ray uses the same table, so the
+two strategies' densities stay consistent.
 
 All arrays are Dr.Jit arrays of the active Mitsuba variant; positions are world metres.
 """
@@ -113,8 +114,8 @@ def emitter_triangles(mi: ModuleType, scene) -> dict | None:
     Returns:
         ``None`` unless every emitter is attached to a ``mi.Mesh`` of non-zero area
         without vertex normals (an ``area`` emitter; otherwise the integrator leaves
-        sampling to Mitsuba). Otherwise, for
-        the T triangles of all emitters in ``scene.emitters()`` order: ``"emitter"``
+        sampling to Mitsuba). Otherwise, for the T triangles of all emitters in
+        ``scene.emitters()`` order: ``"emitter"``
         uint32 [T] (index of the triangle's emitter), ``"cdf_lo"`` / ``"cdf_hi"`` float32
         [T] (the triangle's share of its emitter's area as an interval of [0, 1], the
         last one of each emitter ending exactly at 1), ``"p0"``, ``"e1"``, ``"e2"``,
