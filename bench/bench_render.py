@@ -3,9 +3,10 @@
 Measures, on a generated scene and a planned trajectory:
 
 - a complete frame (RGB path-traced at the given quality + OIDN + geometry passes,
-  written to disk) and its parts, median over frames after two warm-up frames, both
-  one frame at a time and as ``render_frames`` runs a trajectory (files written on a
-  background thread while the next frame renders);
+  written to disk) and its parts, median over frames after two warm-up frames, one
+  frame at a time; and as ``render_frames`` runs a trajectory (a frame denoised and the
+  one before it written on background threads while the next one traces), as seconds
+  per frame of the loop after two warm-up frames;
 - a bare ``mi.render`` of the same frame (same scene, sensor, path integrator and spp),
   as a user calls it (traced every call) and under ``dr.freeze`` (as the pipeline runs
   its kernels), each in a loop over the poses alternating with the pipelined loop, and
@@ -82,12 +83,12 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
     res = {k: median([row[k] for row in rows[2:]]) for k in rows[0]}
 
     def per_frame(step) -> float:
-        """Median seconds between consecutive frames of a loop over all poses (after 2)."""
+        """Seconds per frame of a loop over all poses after the first 2 (its throughput)."""
         stamps = [time.perf_counter()]
         for i, T in enumerate(poses):
             step(i, T)
             stamps.append(time.perf_counter())
-        return median(np.diff(stamps)[2:].tolist())
+        return (stamps[-1] - stamps[2]) / (len(stamps) - 3)
 
     def bare(i, T):
         r.sensor.set_pose(T)
@@ -107,18 +108,20 @@ def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth
         finally:
             gc.enable()
 
-    # What a trajectory render or build chunk achieves: render_frames writes frame i on a
-    # background thread while frame i + 1 renders; seconds between finished frames. The
-    # bare renders run in the same kind of loop, alternating with it (this VM drifts).
+    # What a trajectory render or build chunk achieves: render_frames denoises frame i and
+    # writes frame i - 1 on background threads while frame i + 1 traces; seconds (and CPU
+    # seconds) per frame after the first two. The bare renders run in the same kind of
+    # loop, alternating with it (this VM drifts).
     loops: dict[str, list[float]] = {"bare_loop": [], "bare_frozen_loop": [], "pipelined": []}
     for _ in range(2):
         loops["bare_loop"].append(per_frame(bare))
         loops["bare_frozen_loop"].append(per_frame(bare_frozen))
-        c0, stamps = time.process_time(), [time.perf_counter()]
+        stamps: list[tuple[float, float]] = []
         render_frames(r, poses, out / "pipelined", range(len(poses)), 0, skip_existing=False,
-                      on_frame=lambda _i, stamps=stamps: stamps.append(time.perf_counter()))
-        loops["pipelined"].append(median(np.diff(stamps)[2:].tolist()))
-        res["pipelined_frame_cpu_s"] = (time.process_time() - c0) / len(poses)
+                      on_frame=lambda _i, stamps=stamps: stamps.append((time.perf_counter(), time.process_time())))
+        (w0, c0), (w1, c1) = stamps[1], stamps[-1]
+        loops["pipelined"].append((w1 - w0) / (len(stamps) - 2))
+        res["pipelined_frame_cpu_s"] = (c1 - c0) / (len(stamps) - 2)
     res.update({f"{k}_runs_s": v for k, v in loops.items()})
     res["pipelined_frame_s"] = median(loops["pipelined"])
     res["bare_loop_s"], res["bare_frozen_loop_s"] = median(loops["bare_loop"]), median(loops["bare_frozen_loop"])

@@ -345,15 +345,16 @@ def test_russian_roulette_setting_reaches_the_path_tracer_and_is_unbiased(room):
 
 
 class _FailsAt:
-    """A FrameRenderer stand-in whose ``render`` raises at frame ``bad``."""
+    """A FrameRenderer stand-in whose ``trace`` raises at frame ``bad``."""
 
     def __init__(self, renderer, bad: int):
         self.renderer, self.bad, self.settings = renderer, bad, renderer.settings
+        self.denoise, self.finish = renderer.denoise, renderer.finish
 
-    def render(self, T, seed):
+    def trace(self, T, seed):
         if seed == self.bad:
             raise RuntimeError("boom")
-        return self.renderer.render(T, seed)
+        return self.renderer.trace(T, seed)
 
 
 def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path, monkeypatch):
@@ -372,10 +373,28 @@ def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path,
     seen.clear()
     with pytest.raises(RuntimeError, match="boom"):
         traj.render_frames(_FailsAt(r, 2), poses, tmp_path / "bad", range(4), 0, on_frame=seen.append)
-    assert seen == [0]  # frame 1 was still being written when frame 2 failed...
+    assert seen == [0, 1]  # frame 1 was still being denoised when frame 2 failed...
     assert traj.frames_done(tmp_path / "bad", 1, r.settings.modalities)  # ...and it was finished
     assert not traj.frames_done(tmp_path / "bad", 2, r.settings.modalities)
     assert not list((tmp_path / "bad").rglob(".*"))  # no temporary files left
+
+
+def test_pipelined_frames_equal_frames_rendered_one_at_a_time(room, tmp_path):
+    """render_frames denoises on another thread while the next frame traces; the files are
+    the same bytes as rendering, denoising and writing each frame in turn."""
+    import panosuncg.render.trajectory as traj
+    from panosuncg.fileio import sha256_file
+    from panosuncg.render.renderer import write_frame
+
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=32, spp=2, rgb_exr=True))
+    assert r.denoiser is not None
+    poses = np.stack(random_poses(3, seed=6))
+    hashes = traj.render_frames(r, poses, tmp_path / "pipe", range(3), 9)
+    for i, T in enumerate(poses):
+        for rel in write_frame(tmp_path / "seq", i, r.render(T, traj.frame_seed(9, i))).values():
+            assert sha256_file(tmp_path / "seq" / rel) == hashes[rel], rel
+    assert len(hashes) == 3 * 6
 
 
 def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch):

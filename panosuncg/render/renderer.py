@@ -234,6 +234,21 @@ class _MaybeFrozen:
         return None if self.frozen is None else self.frozen.n_recordings
 
 
+@dataclass(frozen=True)
+class TracedFrame:
+    """A frame between :meth:`FrameRenderer.trace` and :meth:`FrameRenderer.finish`.
+
+    Attributes:
+        passes: the requested geometry passes, frame layout (see module docstring).
+        color: noisy linear RGB float32 [fh, fw, 3], film layout; None without RGB.
+        guides: (albedo, normal) float32 [fh, fw, 3] each for the denoiser, or None.
+    """
+
+    passes: dict[str, np.ndarray]
+    color: np.ndarray | None
+    guides: tuple[np.ndarray, np.ndarray] | None
+
+
 def strip_to_faces(a: np.ndarray) -> np.ndarray:
     """Cubemap film strip [w, 6w, ...] -> faces [6, w, w, ...] (paper order)."""
     w = a.shape[0]
@@ -405,20 +420,54 @@ class FrameRenderer:
         return (np.asarray(albedo, dtype=np.float32).reshape(fh, fw, 3),
                 np.asarray(normal, dtype=np.float32).reshape(fh, fw, 3))
 
-    def _linear_film(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
-        """Linear RGB float32 [fh, fw, 3] in film layout: path traced, denoised if enabled."""
+    def _noisy_film(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
+        """Path-traced linear RGB float32 [fh, fw, 3] in film layout, before denoising."""
         self.sensor.set_pose(T_wc)
         # An opaque seed: a literal one makes dr.freeze record again when it changes.
         seed_var = self.dr.opaque(self.mi.UInt32, int(seed) % (1 << 32))
-        args = (self.scene, self.sensor.origin, self.sensor.rot, seed_var)
-        color = np.asarray(self._rgb_fn(*args), dtype=np.float32)
-        if self.denoiser is not None:
-            color = self.denoiser(color, *self.guides(T_wc))
+        return np.asarray(self._rgb_fn(self.scene, self.sensor.origin, self.sensor.rot, seed_var), dtype=np.float32)
+
+    def trace(self, T_wc: np.ndarray, seed: int) -> TracedFrame:
+        """The Dr.Jit part of a frame (all its kernels): geometry passes, noisy RGB, guides.
+
+        Run it, :meth:`finish` and the other kernels from one thread; :meth:`denoise` may run
+        on another meanwhile (that is how :func:`panosuncg.render.trajectory.render_frames`
+        overlaps a frame's denoising with the next frame's path tracing).
+        """
+        mods = self.settings.modalities
+        passes = {}
+        if any(m in GEOMETRY for m in mods):
+            geo = self.geometry(T_wc)
+            passes = {m: geo[m] for m in GEOMETRY if m in mods}
+        color = guides = None
+        if "rgb" in mods:
+            color = self._noisy_film(T_wc, seed)
+            if self.denoiser is not None:
+                guides = self.guides(T_wc)
+        return TracedFrame(passes, color, guides)
+
+    def denoise(self, traced: TracedFrame) -> np.ndarray | None:
+        """Linear RGB float32 [fh, fw, 3] (film layout) of a traced frame: denoised if enabled,
+        clamped to >= 0; None without RGB. Uses no Dr.Jit, so it may run on another thread."""
+        if traced.color is None:
+            return None
+        color = traced.color if traced.guides is None else self.denoiser(traced.color, *traced.guides)
         return np.maximum(color, 0.0, out=_aligned_empty(color.shape))  # aligned: see srgb8
+
+    def finish(self, traced: TracedFrame, linear: np.ndarray | None) -> dict[str, np.ndarray]:
+        """The frame of :meth:`render` from a traced frame and its :meth:`denoise` result."""
+        out = dict(traced.passes)
+        if linear is not None:
+            out["rgb"] = self._image(self.srgb8(linear))
+            if self.settings.rgb_exr:
+                out["rgb_linear"] = self._image(linear)
+        return out
 
     def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
-        return self._image(self._linear_film(T_wc, seed))
+        color = self._noisy_film(T_wc, seed)
+        guides = self.guides(T_wc) if self.denoiser is not None else None
+        return self._image(self.denoise(TracedFrame({}, color, guides)))
 
     def _srgb8_kernel(self, linear):
         dr, x = self.dr, self.dr.clip(linear, 0.0, 1.0)
@@ -431,23 +480,14 @@ class FrameRenderer:
         return np.asarray(self._srgb8_fn(self.mi.TensorXf(_aligned(linear))))
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
-        """All requested modalities for one pose.
+        """All requested modalities for one pose: :meth:`trace`, :meth:`denoise`, :meth:`finish`.
 
         Returns:
             ``{modality: array}`` (see module docstring); ``rgb`` is uint8 sRGB and,
             with ``rgb_exr``, ``rgb_linear`` is the float32 linear image.
         """
-        mods = self.settings.modalities
-        out: dict[str, np.ndarray] = {}
-        if any(m in GEOMETRY for m in mods):
-            geo = self.geometry(T_wc)
-            out.update({m: geo[m] for m in GEOMETRY if m in mods})
-        if "rgb" in mods:
-            lin = self._linear_film(T_wc, seed)
-            out["rgb"] = self._image(self.srgb8(lin))
-            if self.settings.rgb_exr:
-                out["rgb_linear"] = self._image(lin)
-        return out
+        traced = self.trace(T_wc, seed)
+        return self.finish(traced, self.denoise(traced))
 
 
 def frame_paths(index: int, modalities) -> dict[str, str]:

@@ -83,9 +83,12 @@ def render_frames(
 ) -> dict[str, str]:
     """Render and write frames ``indices`` of a trajectory.
 
-    Frame ``i`` is written and hashed on a background thread while frame ``i + 1`` renders
-    (file encoding is single-threaded; the path tracer keeps both cores busy meanwhile).
-    At most one finished frame waits for its files, so memory stays bounded.
+    Three stages overlap, one thread each: this thread runs a frame's Dr.Jit kernels
+    (:meth:`FrameRenderer.trace`) while the previous frame is denoised (OIDN) and the one
+    before it is encoded, written and hashed. Interleaving OIDN with path tracing keeps both
+    cores busy through each one's serial stretches (8-10 % more frames per second than
+    denoising in turn, bench/RESULTS.md). At most three frames are in flight, so memory stays
+    bounded. If a frame fails, the frames traced before it are still finished and written.
 
     Args:
         poses: [N, 4, 4] T_wc of the whole trajectory.
@@ -96,35 +99,56 @@ def render_frames(
     Returns:
         ``{path relative to out_dir: sha256}`` of every file of these frames.
     """
-    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import Future, ThreadPoolExecutor
 
     out_dir = Path(out_dir)
     mods = list(renderer.settings.modalities) + (["rgb_linear"] if renderer.settings.rgb_exr and "rgb" in renderer.settings.modalities else [])
     cube = renderer.settings.camera == "cubemap"
     hashes: dict[str, str] = {}
 
-    def finish(i: int, frame: dict | None) -> int:
+    def write(i: int, frame: dict | None) -> int:
         if frame is not None:
             write_frame(out_dir, i, frame, cubemap=cube)
         for rel in frame_paths(i, mods).values():
             hashes[rel] = sha256_file(out_dir / rel)
         return i
 
-    def wait(pending) -> None:
-        if pending is not None:
-            done = pending.result()
-            if on_frame is not None:
-                on_frame(done)
+    with ThreadPoolExecutor(1, thread_name_prefix="panosuncg-denoise") as denoiser, \
+            ThreadPoolExecutor(1, thread_name_prefix="panosuncg-writer") as writer:
+        denoising: tuple[int, object, Future | None] | None = None  # (index, traced frame, its OIDN)
+        writing: Future | None = None
 
-    with ThreadPoolExecutor(1, thread_name_prefix="panosuncg-writer") as writer:
-        pending = None
-        for i in indices:
-            frame = None
-            if not (skip_existing and frames_done(out_dir, i, mods)):
-                frame = renderer.render(poses[i], frame_seed(base_seed, i))
-            wait(pending)
-            pending = writer.submit(finish, i, frame)
-        wait(pending)
+        def hand_on() -> None:
+            """Finish the denoised frame (on this thread: Dr.Jit) and queue it for writing."""
+            nonlocal denoising, writing
+            if denoising is None:
+                return
+            (i, traced, linear), denoising = denoising, None
+            frame = None if traced is None else renderer.finish(traced, linear.result())
+            finished()
+            writing = writer.submit(write, i, frame)
+
+        def finished() -> None:
+            """Wait for the frame being written and report it."""
+            nonlocal writing
+            done, writing = writing, None
+            if done is not None:
+                i = done.result()
+                if on_frame is not None:
+                    on_frame(i)
+
+        try:
+            for i in indices:
+                traced = None
+                if not (skip_existing and frames_done(out_dir, i, mods)):
+                    traced = renderer.trace(poses[i], frame_seed(base_seed, i))
+                hand_on()
+                denoising = (i, traced, None if traced is None else denoiser.submit(renderer.denoise, traced))
+        finally:  # also after an error: the frames traced so far are written before it propagates
+            try:
+                hand_on()
+            finally:
+                finished()
     return hashes
 
 
