@@ -379,7 +379,8 @@ def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path,
     assert not list((tmp_path / "bad").rglob(".*"))  # no temporary files left
 
 
-def test_pipelined_frames_equal_frames_rendered_one_at_a_time(room, tmp_path):
+@pytest.mark.parametrize("camera", ["equirect", "cubemap"])
+def test_pipelined_frames_equal_frames_rendered_one_at_a_time(room, tmp_path, camera):
     """render_frames denoises on another thread while the next frame traces; the files are
     the same bytes as rendering, denoising and writing each frame in turn."""
     import panosuncg.render.trajectory as traj
@@ -387,12 +388,13 @@ def test_pipelined_frames_equal_frames_rendered_one_at_a_time(room, tmp_path):
     from panosuncg.render.renderer import write_frame
 
     d, labels, _ = room
-    r = FrameRenderer(d, labels, RenderSettings(height=32, spp=2, rgb_exr=True))
+    r = FrameRenderer(d, labels, RenderSettings(height=32, spp=2, rgb_exr=True, camera=camera))
     assert r.denoiser is not None
     poses = np.stack(random_poses(3, seed=6))
     hashes = traj.render_frames(r, poses, tmp_path / "pipe", range(3), 9)
     for i, T in enumerate(poses):
-        for rel in write_frame(tmp_path / "seq", i, r.render(T, traj.frame_seed(9, i))).values():
+        frame = r.render(T, traj.frame_seed(9, i))
+        for rel in write_frame(tmp_path / "seq", i, frame, cubemap=camera == "cubemap").values():
             assert sha256_file(tmp_path / "seq" / rel) == hashes[rel], rel
     assert len(hashes) == 3 * 6
 
