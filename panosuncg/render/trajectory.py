@@ -20,6 +20,7 @@ from panosuncg.fileio import sha256_file
 from panosuncg.render.renderer import (
     FrameRenderer,
     RenderSettings,
+    TracedFrame,
     frame_paths,
     frame_seed,
     write_frame,
@@ -86,7 +87,7 @@ def render_frames(
     Three stages overlap, one thread each: this thread runs a frame's Dr.Jit kernels
     (:meth:`FrameRenderer.trace`) while the previous frame is denoised (OIDN) and the one
     before it is encoded, written and hashed. Interleaving OIDN with path tracing keeps both
-    cores busy through each one's serial stretches (8-10 % more frames per second than
+    cores busy through each one's serial stretches (7-11 % less time per frame than
     denoising in turn, bench/RESULTS.md). At most three frames are in flight, so memory stays
     bounded. If a frame fails, the frames traced before it are still finished and written.
 
@@ -115,7 +116,7 @@ def render_frames(
 
     with ThreadPoolExecutor(1, thread_name_prefix="panosuncg-denoise") as denoiser, \
             ThreadPoolExecutor(1, thread_name_prefix="panosuncg-writer") as writer:
-        denoising: tuple[int, object, Future | None] | None = None  # (index, traced frame, its OIDN)
+        denoising: tuple[int, TracedFrame | None, Future | None] | None = None  # (index, traced, its OIDN)
         writing: Future | None = None
 
         def hand_on() -> None:
