@@ -439,12 +439,13 @@ class FrameRenderer:
         if any(m in GEOMETRY for m in mods):
             geo = self.geometry(T_wc)
             passes = {m: geo[m] for m in GEOMETRY if m in mods}
-        color = guides = None
-        if "rgb" in mods:
-            color = self._noisy_film(T_wc, seed)
-            if self.denoiser is not None:
-                guides = self.guides(T_wc)
+        color, guides = self._trace_rgb(T_wc, seed) if "rgb" in mods else (None, None)
         return TracedFrame(passes, color, guides)
+
+    def _trace_rgb(self, T_wc: np.ndarray, seed: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """Noisy linear RGB (film layout) and, when denoising, its guides."""
+        color = self._noisy_film(T_wc, seed)
+        return color, (self.guides(T_wc) if self.denoiser is not None else None)
 
     def denoise(self, traced: TracedFrame) -> np.ndarray | None:
         """Linear RGB float32 [fh, fw, 3] (film layout) of a traced frame: denoised if enabled,
@@ -465,9 +466,7 @@ class FrameRenderer:
 
     def rgb(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Linear RGB float32 for one pose: path traced with jitter, denoised if enabled."""
-        color = self._noisy_film(T_wc, seed)
-        guides = self.guides(T_wc) if self.denoiser is not None else None
-        return self._image(self.denoise(TracedFrame({}, color, guides)))
+        return self._image(self.denoise(TracedFrame({}, *self._trace_rgb(T_wc, seed))))
 
     def _srgb8_kernel(self, linear):
         dr, x = self.dr, self.dr.clip(linear, 0.0, 1.0)
