@@ -34,6 +34,7 @@ from types import ModuleType
 import numpy as np
 
 from panosuncg.errors import PanosuncgError
+from panosuncg.render.surfaces import intersect
 
 PLUGIN = "panosuncg_path"
 
@@ -171,13 +172,15 @@ def _make_class(mi: ModuleType) -> type:
         Properties: ``max_depth`` (path segments, default 8), ``rr_depth`` (default 1).
         Call :meth:`set_light_grid` with :func:`light_grid` of the scene before rendering;
         without a grid emitters are chosen uniformly, exactly as Mitsuba's ``path`` does.
+        :meth:`set_surfaces` lets it fill surface interactions from the scene's triangle
+        table (:mod:`panosuncg.render.surfaces`; same records, no per-shape virtual call).
         """
 
         def __init__(self, props):
             super().__init__(props)
             self.max_depth = int(props.get("max_depth", 8))
             self.rr_depth = int(props.get("rr_depth", 1))
-            self.grid, self._tri = None, None
+            self.grid, self._tri, self._surfaces = None, None, None
             self._mi, self._dr = mi, dr  # dr.syntax rewrites `sample` without this closure
 
         @staticmethod
@@ -195,6 +198,10 @@ def _make_class(mi: ModuleType) -> type:
                 if grid.get("triangles") is not None:
                     self._tri = {k: mi.UInt32(v) if v.dtype == np.uint32 else mi.Float(v.ravel())
                                  for k, v in grid["triangles"].items()}
+
+        def set_surfaces(self, surfaces: dict | None) -> None:
+            """Use :func:`panosuncg.render.surfaces.to_device` arrays (None: Mitsuba's own)."""
+            self._surfaces = surfaces
 
         def _row(self, p, n):
             """First pmf/cdf entry of the row for points ``p`` facing ``n`` (mi.Point3f, mi.Vector3f)."""
@@ -298,7 +305,7 @@ def _make_class(mi: ModuleType) -> type:
             prev_delta = mi.Bool(True)
             max_depth, rr_depth = self.max_depth, self.rr_depth
             while dr.hint(active, label="panosuncg_path"):
-                si = scene.ray_intersect(ray, mi.RayFlags.All, depth == 0, active)
+                si = intersect(mi, scene, self._surfaces, ray, depth == 0, active)
                 # Emitter hit by the BSDF-sampled ray: MIS against next-event estimation.
                 hit_emitter = active & (si.emitter(scene) != None)  # noqa: E711 - Dr.Jit pointer test
                 ds = mi.DirectionSample3f(scene, si, prev_it)

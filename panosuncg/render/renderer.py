@@ -30,6 +30,7 @@ from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
 from panosuncg.render.integrator import PLUGIN, light_grid, register_integrators
 from panosuncg.render.sensors import MODES, sensor_dict
+from panosuncg.render.surfaces import intersect, surface_table, to_device
 
 MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
 GEOMETRY = ("depth", "normal", "semantic", "instance")
@@ -303,8 +304,12 @@ class FrameRenderer:
         except Exception as exc:  # noqa: BLE001 - Mitsuba raises RuntimeError with long text
             raise PanosuncgError(f"Mitsuba could not load the scene: {str(exc).splitlines()[0]}") from None
         self.sensor = self.scene.sensors()[0]
-        if s.light_sampling == "grid" and len(self.scene.emitters()) > 1:
-            self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
+        # Every triangle in one table: surface interactions without a per-shape virtual call.
+        self._surfaces = to_device(mi, surface_table(mi, self.scene))
+        if s.light_sampling == "grid":
+            self.scene.integrator().set_surfaces(self._surfaces)
+            if len(self.scene.emitters()) > 1:
+                self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
         self.denoiser = None
         self._guide_offsets = tuple((float(x), float(y)) for x, y in guide_offsets)
         if not self._guide_offsets or not all(0 <= v < 1 for o in self._guide_offsets for v in o):
@@ -337,12 +342,12 @@ class FrameRenderer:
     # compiles them, later frames replay the recorded kernels with the new pose and seed as
     # inputs (no re-tracing, no recompilation; see ``n_recordings``).
 
-    def _geometry_kernel(self, scene, origin, rot, p):
+    def _geometry_kernel(self, scene, surfaces, origin, rot, p):
         mi, dr = self.mi, self.dr
         self.sensor.origin, self.sensor.rot = origin, rot
         d_local = self.sensor.local_directions(p)
         ray = mi.Ray3f(origin, dr.normalize(rot @ d_local))
-        si = scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
+        si = intersect(mi, scene, surfaces, ray, True)
         valid = si.is_valid()
         depth = dr.select(valid, si.t, 0.0)
         n = rot.T @ si.n
@@ -355,7 +360,7 @@ class FrameRenderer:
         self.sensor.origin, self.sensor.rot = origin, rot
         return self.mi.render(scene, seed=seed, spp=self.settings.spp)
 
-    def _guides_kernel(self, scene, origin, rot, p):
+    def _guides_kernel(self, scene, surfaces, origin, rot, p):
         # First-hit albedo and shading normal, as Mitsuba's aov integrator computes them, in
         # a pass of their own: nesting the path tracer inside the aov integrator would slow
         # it ~2.5x.
@@ -365,7 +370,7 @@ class FrameRenderer:
         albedo, normal = mi.Color3f(0.0), mi.Vector3f(0.0)
         for ox, oy in self._guide_offsets:
             ray = self.sensor.world_rays(mi.Point2f(p.x + (ox - 0.5) / fw, p.y + (oy - 0.5) / fh))
-            si = scene.ray_intersect(ray, mi.RayFlags.Minimal | mi.RayFlags.UV | mi.RayFlags.ShadingFrame, True)
+            si = intersect(mi, scene, surfaces, ray, True)
             valid = si.is_valid()
             albedo += dr.select(valid, si.bsdf(ray).eval_diffuse_reflectance(si, valid), 0.0)
             normal += dr.select(valid, si.sh_frame.n, 0.0)
@@ -393,7 +398,7 @@ class FrameRenderer:
             "instance": uint16 [...]}`` in frame layout.
         """
         self.sensor.set_pose(T_wc)
-        depth, n, sid = self._geometry_fn(self.scene, self.sensor.origin, self.sensor.rot, self._pixel_centres)
+        depth, n, sid = self._geometry_fn(self.scene, self._surfaces, self.sensor.origin, self.sensor.rot, self._pixel_centres)
         fh, fw = self.settings.film_size
         sid = np.asarray(sid).astype(np.int64).reshape(fh, fw)
         out = {
@@ -415,7 +420,7 @@ class FrameRenderer:
             normal in world coordinates (not unit length where the rays hit different faces).
         """
         self.sensor.set_pose(T_wc)
-        albedo, normal = self._guides_fn(self.scene, self.sensor.origin, self.sensor.rot, self._pixel_centres)
+        albedo, normal = self._guides_fn(self.scene, self._surfaces, self.sensor.origin, self.sensor.rot, self._pixel_centres)
         fh, fw = self.settings.film_size
         return (np.asarray(albedo, dtype=np.float32).reshape(fh, fw, 3),
                 np.asarray(normal, dtype=np.float32).reshape(fh, fw, 3))
