@@ -8,7 +8,7 @@ scenes are flat triangle meshes (no vertex normals), so the same record can be f
 one table of every triangle of the scene, gathered by (shape, primitive): no virtual call.
 :func:`intersect` does that with Mitsuba's own formulas, operation for operation, so the
 record is the same to the last bit (tested); measured on the apartment scene it makes the
-path tracer 12 % faster at 1 spp and 17 % at 16 spp (bench/RESULTS.md).
+path tracer 12 % faster at 1 spp and 21 % at 16 spp (bench/RESULTS.md).
 
 Positions are world metres; all arrays of :func:`surface_table` are numpy, those of
 :func:`to_device` Dr.Jit arrays of the active variant.
@@ -33,7 +33,8 @@ def surface_table(mi: ModuleType, scene) -> dict[str, np.ndarray] | None:
         ``"uv1"``, ``"uv2"`` float32 [T, 2] (their texture coordinates; Mitsuba's
         barycentric convention (0, 0), (1, 0), (0, 1) for a mesh without them), ``"flip"``
         float32 [T] (-1 where the mesh flips its normals, else 1) and ``"offset"``
-        uint32 [max shape registry id + 1] (first row of each shape).
+        uint32 [max shape registry id + 1] (first row of each shape); 64 bytes per
+        triangle in all.
     """
     import drjit as dr
 
