@@ -2,7 +2,8 @@
 
 Checked: every field of the record equals Mitsuba's ``scene.ray_intersect`` bit for bit
 (hits and misses, meshes with and without texture coordinates, flipped normals); a scene
-with a shape that is no flat mesh gets no table and Mitsuba's own call; the path tracer
+with a shape that is no flat mesh, or more triangles than the cap, gets no table and
+Mitsuba's own call; the path tracer
 with the table renders Mitsuba's ``path`` image."""
 
 from __future__ import annotations
@@ -84,6 +85,9 @@ def test_scene_with_other_shapes_falls_back_to_mitsuba():
     d, _, _ = box_room_mitsuba(mi)  # its lamp is a Mitsuba rectangle, not a mesh
     scene = mi.load_dict(d)
     assert surface_table(mi, scene) is None and to_device(mi, None) is None
+    scene = mi.load_dict({k: v for k, v in d.items() if k != "obj00020_004_0"})  # meshes only
+    assert surface_table(mi, scene) is not None
+    assert surface_table(mi, scene, max_triangles=10) is None  # too large a mesh: no table
     ray = random_rays(mi, scene, 1000, 1)
     np.testing.assert_array_equal(np.asarray(intersect(mi, scene, None, ray).t),
                                   np.asarray(scene.ray_intersect(ray, mi.RayFlags.All, False).t))

@@ -23,23 +23,28 @@ import numpy as np
 FIELDS = ("p0", "p1", "p2", "uv0", "uv1", "uv2")
 
 
-def surface_table(mi: ModuleType, scene) -> dict[str, np.ndarray] | None:
+def surface_table(mi: ModuleType, scene, max_triangles: int = 8_000_000) -> dict[str, np.ndarray] | None:
     """Every triangle of ``scene`` in one table, indexed by ``offset[shape] + prim_index``.
 
+    Args:
+        max_triangles: above this many triangles (a large imported mesh) the table's
+            64 bytes per triangle are not spent: ``None``.
     Returns:
-        ``None`` unless every shape is a ``mi.Mesh`` without vertex normals (then
-        :func:`intersect` leaves the work to Mitsuba). Otherwise, for the T triangles:
+        ``None`` unless every shape is a ``mi.Mesh`` without vertex normals and there are
+        at most ``max_triangles`` (then :func:`intersect` leaves the work to Mitsuba).
+        Otherwise, for the T triangles:
         ``"p0"``, ``"p1"``, ``"p2"`` float32 [T, 3] (vertices, world metres), ``"uv0"``,
         ``"uv1"``, ``"uv2"`` float32 [T, 2] (their texture coordinates; Mitsuba's
         barycentric convention (0, 0), (1, 0), (0, 1) for a mesh without them), ``"flip"``
         float32 [T] (-1 where the mesh flips its normals, else 1) and ``"offset"``
-        uint32 [max shape registry id + 1] (first row of each shape); 64 bytes per
-        triangle in all.
+        uint32 [max shape registry id + 1] (first row of each shape).
     """
     import drjit as dr
 
     shapes = scene.shapes()
     if not shapes or not all(isinstance(s, mi.Mesh) and not s.has_vertex_normals() for s in shapes):
+        return None
+    if sum(s.face_count() for s in shapes) > max_triangles:
         return None
     reg = np.asarray(dr.reinterpret_array(mi.UInt32, scene.shapes_dr()), dtype=np.int64)
     offset = np.zeros(int(reg.max()) + 1, np.uint32)
@@ -96,20 +101,21 @@ def intersect(mi: ModuleType, scene, surfaces: dict | None, ray, coherent=False,
     b1, b2 = pi.prim_uv.x, pi.prim_uv.y
     b0 = 1.0 - b1 - b2
 
-    # Mesh::compute_surface_interaction, in its order of operations.
+    # Mesh::compute_surface_interaction, in its order of operations. Where nothing is hit,
+    # Mitsuba's virtual call leaves the record zero (Embree's barycentrics there are
+    # undefined): hence the selects on `valid`.
     si = dr.zeros(mi.SurfaceInteraction3f)
-    si.p = dr.fma(p0, b0, dr.fma(p1, b1, p2 * b2))
+    si.p = dr.select(valid, dr.fma(p0, b0, dr.fma(p1, b1, p2 * b2)), 0.0)
     si.t = dr.select(valid, pi.t, dr.inf)
     dp0, dp1 = p1 - p0, p2 - p0
     n = dr.normalize(dr.cross(dp0, dp1))
-    si.uv = dr.fma(uv2, b2, dr.fma(uv1, b1, uv0 * b0))
+    si.uv = dr.select(valid, dr.fma(uv2, b2, dr.fma(uv1, b1, uv0 * b0)), 0.0)
     duv0, duv1 = uv1 - uv0, uv2 - uv0
     det = dr.fma(duv0.x, duv1.y, -(duv0.y * duv1.x))
     inv_det = dr.rcp(det)
     du, dv = mi.coordinate_system(mi.Normal3f(n))
     dp_du = dr.select(det != 0.0, dr.fma(duv1.y, dp0, -(duv0.y * dp1)) * inv_det, du)
     dp_dv = dr.select(det != 0.0, dr.fma(-duv1.x, dp0, duv0.x * dp1) * inv_det, dv)
-    # Mitsuba's virtual call leaves these zero where nothing is hit.
     si.dp_du, si.dp_dv = dr.select(valid, dp_du, 0.0), dr.select(valid, dp_dv, 0.0)
     si.n = mi.Normal3f(dr.select(valid, n * dr.gather(mi.Float, t["flip"], tri, valid), 0.0))
     si.sh_frame.n = si.n
