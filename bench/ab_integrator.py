@@ -1,0 +1,78 @@
+"""A/B of this tree's path tracer against another tree's, in one process (bench/RESULTS.md).
+
+This VM's speed drifts by 10-20 % within an hour, so two versions are compared by
+rendering the same scene and pose alternately: this tree's ``FrameRenderer`` scene and
+integrator ("this"), and the integrator module of ``OTHER`` (a checkout, e.g. a
+``git worktree`` of an earlier commit) loaded from its file, registered under another
+name and given the same light grid ("other")::
+
+    git worktree add /tmp/prev HEAD~1
+    .venv/bin/python bench/ab_integrator.py /tmp/prev --height 512 --spp 16 --rr-depth 8 --pairs 4
+
+Scene: the ``apartment`` preset, seed 1000, at the first pose of its first trajectory (the
+Cycles comparison's scene and pose). Prints each version's seconds per ``mi.render``
+(after a warm-up round), the ratio per pair and the image means (the same estimator gives
+the same mean).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("other", help="root of the other checkout")
+    ap.add_argument("--height", type=int, default=512)
+    ap.add_argument("--spp", type=int, default=16)
+    ap.add_argument("--max-depth", type=int, default=8)
+    ap.add_argument("--rr-depth", type=int, default=8, help="8 with --max-depth 8: no roulette")
+    ap.add_argument("--pairs", type=int, default=4)
+    args = ap.parse_args()
+
+    from panosuncg import scenes
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    scene = scenes.generate_scene(1000, scenes.load_preset("apartment"))
+    T = plan_trajectories(scene, 1, 1000, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
+    d = scenes.to_mitsuba(scene)
+    r = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(
+        height=args.height, spp=args.spp, max_depth=args.max_depth, rr_depth=args.rr_depth, denoise=False,
+        modalities=("rgb",)))
+    mi = r.mi
+    spec = importlib.util.spec_from_file_location("other_integrator", Path(args.other) / "panosuncg/render/integrator.py")
+    other = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(other)
+    cls = other._make_class(mi)
+    mi.register_integrator("panosuncg_path_other", lambda props: cls(props))
+    theirs = mi.load_dict({"type": "panosuncg_path_other", "max_depth": args.max_depth, "rr_depth": args.rr_depth})
+    theirs.set_light_grid(other.light_grid(mi, r.scene))
+    if hasattr(theirs, "set_surfaces"):  # a tree that has the triangle table gets it too
+        from panosuncg.render.surfaces import surface_table, to_device
+
+        theirs.set_surfaces(to_device(mi, surface_table(mi, r.scene)))
+    integrators = {"this": r.scene.integrator(), "other": theirs}
+    r.sensor.set_pose(T)
+    times: dict[str, list[float]] = {k: [] for k in integrators}
+    means = {}
+    for rep in range(args.pairs + 1):
+        for k, integrator in integrators.items():
+            t = time.perf_counter()
+            img = np.asarray(mi.render(r.scene, integrator=integrator, seed=rep, spp=args.spp))
+            if rep > 0:  # round 0 traces and compiles
+                times[k].append(time.perf_counter() - t)
+            means[k] = float(img.mean())
+    for k, v in times.items():
+        print(f"{k:5s} median {np.median(v):.3f} s  runs " + " ".join(f"{x:.3f}" for x in v) + f"  image mean {means[k]:.6f}")
+    ratio = np.array(times["this"]) / np.array(times["other"])
+    print("this/other per pair " + " ".join(f"{x:.3f}" for x in ratio) + f"  median {np.median(ratio):.3f}")
+
+
+if __name__ == "__main__":
+    main()
