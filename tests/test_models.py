@@ -28,7 +28,7 @@ def smooth_field(d: torch.Tensor) -> torch.Tensor:
 @pytest.mark.parametrize("mode", ["cube", "equi"])
 def test_constant_field_stays_constant_through_dispnet(mode):
     torch.manual_seed(0)
-    net = DispNet(mode, width_mult=0.25, levels=4)
+    net = DispNet(mode, width_mult=0.25, levels=4, pad="circular" if mode == "equi" else None)
     x = torch.full((6, 3, 16, 16) if mode == "cube" else (1, 3, 16, 32), 0.3)
     with torch.no_grad():
         for d in net(x):

@@ -259,34 +259,36 @@ def straight_fixed(n=46, fps=5.0, speed=0.5):
     return t, poses_from_angles(pos, np.zeros(n))
 
 
-@pytest.mark.parametrize("scale", [1.0, 3.0])
-def test_noisy_drift_matches_bias_model_without_rotation(scale):
-    t, T = straight_fixed()
-    Tn = noisy_poses(T, t, seed=3, noise_scale=scale)
-    bg, ba = bias_vectors(3, scale)
-    assert np.allclose(np.abs(bg), GYRO_BIAS * scale) and np.allclose(np.abs(ba), ACCEL_BIAS * scale)
-    rot = rotation_angles(T[:, :3, :3], Tn[:, :3, :3])
-    assert np.allclose(rot, np.linalg.norm(bg) * t, rtol=1e-9, atol=1e-12)  # |b_g| t
-    pos = np.linalg.norm(Tn[:, :3, 3] - T[:, :3, 3], axis=1)
-    expect = np.linalg.norm(ba) * t**2 / 2  # |b_a| t^2 / 2
-    assert np.allclose(pos[1:], expect[1:], rtol=0.02)
-    # Drift direction: the accelerometer bias expressed in the world at the start.
-    assert np.dot(Tn[-1, :3, 3] - T[-1, :3, 3], T[0, :3, :3] @ ba) / (pos[-1] * np.linalg.norm(ba)) > 0.99
-
-
-def test_noisy_drift_bounds_on_a_turning_trajectory(planned):
+@pytest.mark.parametrize("scale", [1.0, 10.0])
+def test_noisy_relative_motions_are_the_per_interval_bias_model(planned, scale):
+    """SPEC section 7: each consecutive motion is corrupted by one interval's biases only."""
     tr = planned[0]
-    t = tr.timestamps
-    bg, ba = bias_vectors(tr.meta["noise_model"]["seed"], 1.0)
-    assert np.allclose(tr.meta["noise_model"]["gyro_bias_rad_s"], bg)
-    rot = rotation_angles(tr.T_wc[:, :3, :3], tr.T_wc_noisy[:, :3, :3])
-    # Yaw about world z (= -camera y) keeps the y component of the bias; x, z partly cancel.
-    assert np.all(rot[1:] <= np.linalg.norm(bg) * t[1:] * (1 + 1e-6))
-    assert np.all(rot[1:] >= abs(bg[1]) * t[1:] * (1 - 1e-3))
-    pos = np.linalg.norm(tr.T_wc_noisy[:, :3, 3] - tr.positions, axis=1)
-    assert np.all(pos <= np.linalg.norm(ba) * t**2 / 2 * (1 + 1e-6))
-    assert pos[-1] > 0.2 * np.linalg.norm(ba) * t[-1] ** 2 / 2
-    assert np.allclose(noisy_poses(tr.T_wc, t, 0, noise_scale=0.0), tr.T_wc, rtol=0, atol=1e-12)
+    t, seed = tr.timestamps, tr.meta["noise_model"]["seed"]
+    Tn = noisy_poses(tr.T_wc, t, seed, noise_scale=scale)
+    bg, ba = bias_vectors(seed, scale)
+    assert np.allclose(np.abs(bg), GYRO_BIAS * scale) and np.allclose(np.abs(ba), ACCEL_BIAS * scale)
+    assert np.allclose(Tn[0], tr.T_wc[0], atol=1e-12)  # the chain starts at the true first pose
+    dt = np.diff(t)
+    true_rel = np.linalg.inv(tr.T_wc[:-1]) @ tr.T_wc[1:]
+    noisy_rel = np.linalg.inv(Tn[:-1]) @ Tn[1:]  # what Noisy PoseGT training reads from poses_noisy.txt
+    # rotation: Exp(b_g dt) in frame i; translation: + b_a dt^2 / 2 in frame i, for every interval
+    err = Rotation.from_matrix(noisy_rel[:, :3, :3] @ np.swapaxes(true_rel[:, :3, :3], 1, 2)).as_rotvec()
+    assert np.allclose(err, bg * dt[:, None], atol=1e-9)
+    assert np.allclose(noisy_rel[:, :3, 3] - true_rel[:, :3, 3], 0.5 * ba * dt[:, None] ** 2, atol=1e-9)
+    if scale == 1.0:  # at 5 fps: about 0.16 deg and 6 mm per interval, whatever the trajectory's length
+        assert np.degrees(np.linalg.norm(err, axis=1)) == pytest.approx(0.16, abs=0.005)
+        assert np.linalg.norm(0.5 * ba * dt[0] ** 2) == pytest.approx(0.0064, abs=0.0003)
+    # ... while the chained poses drift along the trajectory, as a tracker's do
+    assert rotation_angles(tr.T_wc[-1:, :3, :3], Tn[-1:, :3, :3])[0] > 0.5 * np.linalg.norm(bg) * dt[0]
+
+
+def test_noisy_poses_without_noise_and_without_rotation():
+    t, T = straight_fixed()
+    assert np.allclose(noisy_poses(T, t, 0, noise_scale=0.0), T, rtol=0, atol=1e-12)
+    Tn = noisy_poses(T, t, seed=3)
+    bg, _ = bias_vectors(3, 1.0)
+    # a camera that does not turn: the orientation error grows as Exp(b_g t), as the gyroscope integrates
+    assert np.allclose(rotation_angles(T[:, :3, :3], Tn[:, :3, :3]), np.linalg.norm(bg) * t, rtol=1e-9, atol=1e-12)
 
 
 def test_imu_readings_carry_the_biases_and_integrate_to_the_noisy_orientation(planned):

@@ -19,8 +19,9 @@ _EXPORTS = {
                  "pixels_to_angles", "rays_to_angles", "rays_to_pixels", "sample_equirect"),
     "padding": ("CubePad", "cube_pad"),
     "projection": ("depth_to_points_cube", "depth_to_points_equi", "warp_cube", "warp_equi"),
-    "transforms": ("axis_angle_to_matrix", "invert_pose", "matrix_to_axis_angle", "matrix_to_pose_vec",
-                   "matrix_to_quaternion", "pose_vec_to_matrix", "relative_pose", "rotation_angle", "transform_points"),
+    "transforms": ("axis_angle_to_matrix", "euler_to_matrix", "invert_pose", "matrix_to_axis_angle", "matrix_to_pose_vec",
+                   "matrix_to_quaternion", "pose_vec_to_matrix", "relative_pose", "rotation_angle", "se3_exp", "se3_log",
+                   "transform_points"),
     "poses": ("invert_pose_np", "level_camera_rotation", "make_pose", "poses_to_tum", "read_tum", "relative_pose_np",
               "tum_to_poses", "write_tum"),
 }

@@ -60,9 +60,15 @@ def warp_cube(src: Tensor, depth_tgt: Tensor, T_src_tgt: Tensor, mode: str = "bi
     """Cubemap version of :func:`warp_equi`, sampling across faces.
 
     Args:
-        src: [B, 6, C, w, w]. depth_tgt: [B, 6, 1, w, w] metres. T_src_tgt: [B, 4, 4].
+        src: [B, 6, C, w, w]. depth_tgt: [B, 6, 1, w, w] metres. T_src_tgt: [B, 4, 4], or
+            [B, 6, 4, 4] for one motion per target face (each face's points moved by its own).
     Returns:
         [B, 6, C, w, w].
     """
-    points = transform_points(T_src_tgt, depth_to_points_cube(depth_tgt))  # [B, 6, w, w, 3]
+    points = depth_to_points_cube(depth_tgt)  # [B, 6, w, w, 3]
+    if T_src_tgt.dim() == 4:
+        R, t = T_src_tgt[:, :, None, :3, :3], T_src_tgt[:, :, None, None, :3, 3]
+        points = (points.flatten(2, 3)[..., None, :] @ R.transpose(-1, -2))[..., 0, :].reshape(points.shape) + t
+    else:
+        points = transform_points(T_src_tgt, points)
     return sample_cube(src, points, mode=mode).permute(0, 2, 1, 3, 4)

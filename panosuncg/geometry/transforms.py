@@ -108,3 +108,44 @@ def pose_vec_to_matrix(vec: Tensor) -> Tensor:
 def matrix_to_pose_vec(T: Tensor) -> Tensor:
     """Inverse of :func:`pose_vec_to_matrix`: T [..., 4, 4] -> [..., 6]."""
     return torch.cat([T[..., :3, 3], matrix_to_axis_angle(T[..., :3, :3])], dim=-1)
+
+
+def euler_to_matrix(angles: Tensor) -> Tensor:
+    """SfMLearner's Euler angles (rx, ry, rz) [..., 3] radians -> R = Rx Ry Rz [..., 3, 3]."""
+    c, s = angles.cos(), angles.sin()
+    one, zero = torch.ones_like(c[..., 0]), torch.zeros_like(c[..., 0])
+    cx, cy, cz = c.unbind(-1)
+    sx, sy, sz = s.unbind(-1)
+    rx = torch.stack([one, zero, zero, zero, cx, -sx, zero, sx, cx], -1)
+    ry = torch.stack([cy, zero, sy, zero, one, zero, -sy, zero, cy], -1)
+    rz = torch.stack([cz, -sz, zero, sz, cz, zero, zero, zero, one], -1)
+    shape = (*angles.shape[:-1], 3, 3)
+    return rx.reshape(shape) @ ry.reshape(shape) @ rz.reshape(shape)
+
+
+def _se3_v(w: Tensor) -> Tensor:
+    """The SE(3) left Jacobian V(w) [..., 3, 3] of rotation vectors w [..., 3] (series near 0)."""
+    th = w.norm(dim=-1)[..., None, None]
+    K = skew(w)
+    small = th < 1e-4
+    ths = torch.where(small, torch.ones_like(th), th)
+    a = torch.where(small, 0.5 - th**2 / 24, (1 - ths.cos()) / ths**2)
+    b = torch.where(small, 1 / 6 - th**2 / 120, (ths - ths.sin()) / ths**3)
+    return torch.eye(3, dtype=w.dtype, device=w.device) + a * K + b * (K @ K)
+
+
+def se3_log(T: Tensor) -> Tensor:
+    """Twist (u, w) [..., 6] of rigid transforms T [..., 4, 4]: T = exp([u, w]^)."""
+    w = matrix_to_axis_angle(T[..., :3, :3])
+    u = torch.linalg.solve(_se3_v(w), T[..., :3, 3:])[..., 0]
+    return torch.cat([u, w], -1)
+
+
+def se3_exp(xi: Tensor) -> Tensor:
+    """Inverse of :func:`se3_log`: twists [..., 6] -> T [..., 4, 4]."""
+    u, w = xi[..., :3], xi[..., 3:]
+    T = torch.zeros(*xi.shape[:-1], 4, 4, dtype=xi.dtype, device=xi.device)
+    T[..., :3, :3] = axis_angle_to_matrix(w)
+    T[..., :3, 3] = (_se3_v(w) @ u[..., None])[..., 0]
+    T[..., 3, 3] = 1
+    return T

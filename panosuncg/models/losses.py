@@ -25,6 +25,8 @@ Extras (off by default): ``ssim`` uses 0.85 (1 - SSIM)/2 + 0.15 L1 as the per-pi
 than the warped one (monodepth2's static-pixel mask), and ``full_res`` upsamples every
 scale's disparity to the input resolution before warping (monodepth2), instead of
 comparing downsampled images, so coarse scales see the same parallax in pixels.
+``face_warp`` (the paper's "w/o L_pose") warps each target face with its own face's
+predicted motion instead of the mean of the six.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ class LossWeights:
     automask: bool = False
     depth_norm: bool = True
     full_res: bool = False
+    face_warp: bool = False
 
 
 def _flat(x: Tensor, mode: Mode) -> Tensor:
@@ -92,16 +95,30 @@ def photometric_error(pred: Tensor, target: Tensor, mode: Mode, use_ssim: bool =
     return 0.85 * s + 0.15 * l1
 
 
-def smoothness_loss(disp: Tensor, mode: Mode) -> Tensor:
-    """Mean |d_xx| + |d_yy| + 2 |d_xy| of the mean-normalised disparity [B, 6, 1, w, w] or [B, 1, H, W]."""
-    d = _flat(disp, mode)
-    d = d / d.mean((1, 2, 3), keepdim=True).clamp_min(1e-7)
-    p = make_pad(mode, 1)(d)
+def smoothness_map(disp: Tensor, mode: Mode) -> Tensor:
+    """Per-pixel |d_xx| + |d_yy| + 2 |d_xy| of the disparity divided by its panorama's mean.
+
+    The mean is taken over the whole panorama (all six faces of a cubemap), so a field
+    that is continuous across faces stays continuous after normalisation; derivatives
+    are taken on padded maps, so they continue across face edges / the seam.
+
+    Args:
+        disp: [B, 6, 1, w, w] (cube) or [B, 1, H, W] (equi).
+    Returns:
+        [B*6, 1, w, w] or [B, 1, H, W].
+    """
+    d = disp / disp.mean(tuple(range(1, disp.dim())), keepdim=True).clamp_min(1e-7)
+    p = make_pad(mode, 1)(_flat(d, mode))
     c = p[..., 1:-1, 1:-1]
     dxx = p[..., 1:-1, 2:] - 2 * c + p[..., 1:-1, :-2]
     dyy = p[..., 2:, 1:-1] - 2 * c + p[..., :-2, 1:-1]
     dxy = (p[..., 2:, 2:] - p[..., 2:, :-2] - p[..., :-2, 2:] + p[..., :-2, :-2]) / 4
-    return dxx.abs().mean() + dyy.abs().mean() + 2 * dxy.abs().mean()
+    return dxx.abs() + dyy.abs() + 2 * dxy.abs()
+
+
+def smoothness_loss(disp: Tensor, mode: Mode) -> Tensor:
+    """Mean of :func:`smoothness_map` (a scalar); disp [B, 6, 1, w, w] or [B, 1, H, W]."""
+    return smoothness_map(disp, mode).mean()
 
 
 def pose_consistency_loss(face_vec: Tensor, eps: float = 1e-12) -> Tensor:
@@ -155,7 +172,12 @@ def compute_losses(model: DepthPoseModel, rgb: Tensor, weights: LossWeights, pos
     tgt, src = rgb[:, t], rgb[:, src_idx]
     disps = model.depth(tgt)
     out = model.pose(tgt, src)
-    T = out["pose"] if pose_override is None else pose_override[:, src_idx].to(rgb.dtype)
+    if pose_override is not None:
+        T = pose_override[:, src_idx].to(rgb.dtype)
+    elif weights.face_warp and out["face_pose"] is not None:
+        T = out["face_pose"]  # [B, n_src, 6, 4, 4]: each target face moved by its own motion
+    else:
+        T = out["pose"]
     warp = warp_cube if mode == "cube" else warp_equi
     use_masks = weights.exp > 0
     reduce = (lambda e: e.min(0).values) if weights.min_reproj else (lambda e: e.mean(0))

@@ -3,10 +3,12 @@
 Both networks run on stacked images ``[N, C, h, w]``. In ``"cube"`` mode N = B*6 (the six
 faces of each cubemap consecutive, in FACES order) and every convolution is preceded by
 :class:`~panosuncg.geometry.CubePad`, so the faces form one continuous sphere; in
-``"equi"`` mode N = B (equirect images) and the padding is circular along longitude and
-replicate at the poles. Convolutions themselves never zero-pad (``padding=0``). There is
-no pooling layer: downsampling is by stride-2 convolutions, as in SfMLearner; upsampling
-is nearest for features and pad-interpolate-crop bilinear for disparities and masks.
+``"equi"`` mode N = B (equirect images) and the padding is the paper's zero padding
+(``pad="zero"``, the EQUI baseline) or, as a named extra, circular along longitude and
+replicate at the poles (``pad="circular"``). Convolutions themselves never pad
+(``padding=0``). There is no pooling layer: downsampling is by stride-2 convolutions, as
+in SfMLearner; upsampling is nearest for features and bilinear for disparities (for cube
+and circular padding pad-interpolate-crop, so it reads across face edges / the seam).
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from panosuncg.geometry import CubePad, face_rotations, pose_vec_to_matrix
+from panosuncg.geometry import CubePad, euler_to_matrix, face_rotations, matrix_to_axis_angle, pose_vec_to_matrix
 
 Mode = Literal["cube", "equi"]
+Pad = Literal["cube", "circular", "zero"]
 POSE_SCALE = 0.01  # PoseNet output scaling (SfMLearner)
 N_SCALES = 4  # disparity / explainability outputs at 1, 1/2, 1/4, 1/8 resolution
 
@@ -41,15 +44,27 @@ class EquiPad(nn.Module):
         return f"pad={self.pad}"
 
 
-def make_pad(mode: Mode, pad: int) -> nn.Module:
-    """The one padding factory: CubePad for cubemaps, :class:`EquiPad` for equirect images."""
+def make_pad(mode: Mode | Pad, pad: int) -> nn.Module:
+    """The one padding factory: CubePad for ``"cube"``, :class:`EquiPad` for ``"equi"`` or
+    ``"circular"``, zeros for ``"zero"`` (the paper's EQUI network)."""
     if pad == 0:
         return nn.Identity()
     if mode == "cube":
         return CubePad(pad)
-    if mode == "equi":
+    if mode in ("equi", "circular"):
         return EquiPad(pad)
-    raise ValueError(f"unknown mode {mode!r}")
+    if mode == "zero":
+        return nn.ZeroPad2d(pad)
+    raise ValueError(f"unknown padding {mode!r}")
+
+
+def net_padding(mode: Mode, equi_pad: Pad = "zero") -> Pad:
+    """The networks' padding: cube padding for cubemaps, ``equi_pad`` for equirect images."""
+    if mode == "cube":
+        return "cube"
+    if equi_pad not in ("zero", "circular"):
+        raise ValueError(f"equirect padding must be 'zero' or 'circular', got {equi_pad!r}")
+    return equi_pad
 
 
 def conv(mode: Mode, cin: int, cout: int, k: int, stride: int = 1, act: str | None = "relu") -> nn.Sequential:
@@ -60,6 +75,24 @@ def conv(mode: Mode, cin: int, cout: int, k: int, stride: int = 1, act: str | No
     return nn.Sequential(*layers)
 
 
+def upconv(mode: Pad, cin: int, cout: int, decoder: str, act: str = "relu") -> nn.Module:
+    """A decoder's x2 upsampling stage (see :func:`up`): a padded 3x3 conv applied after a
+    nearest x2, or SfMLearner's 3x3 stride-2 transposed conv (``decoder="deconv"``, which
+    zero-pads at face edges / the border)."""
+    if decoder == "nearest_conv":
+        return conv(mode, cin, cout, 3, 1, act)
+    if decoder == "deconv":
+        return nn.Sequential(nn.ConvTranspose2d(cin, cout, 3, 2, padding=1, output_padding=1), {"relu": nn.ReLU, "elu": nn.ELU}[act](inplace=True))
+    raise ValueError(f"decoder must be 'nearest_conv' or 'deconv', got {decoder!r}")
+
+
+def up(stage: nn.Module, x: Tensor) -> Tensor:
+    """Run an :func:`upconv` stage: transposed convs upsample themselves, the others after nearest x2."""
+    if isinstance(stage[0], nn.ConvTranspose2d):
+        return stage(x)
+    return stage(F.interpolate(x, scale_factor=2, mode="nearest"))
+
+
 class Upsample(nn.Module):
     """Bilinear upsampling by an integer factor that interpolates across face edges / the seam.
 
@@ -68,14 +101,18 @@ class Upsample(nn.Module):
     and at the borders it reads the true neighbours instead of clamping.
     """
 
-    def __init__(self, mode: Mode, factor: int = 2):
+    def __init__(self, mode: Mode | Pad, factor: int = 2):
         super().__init__()
-        self.pad, self.factor = make_pad(mode, 1), int(factor)
+        self.factor = int(factor)
+        # zero padding would darken the borders: plain (edge-clamped) bilinear, as SfMLearner
+        self.pad = None if mode == "zero" else make_pad(mode, 1)
 
     def forward(self, x: Tensor) -> Tensor:
         f = self.factor
         if f == 1:
             return x
+        if self.pad is None:
+            return F.interpolate(x, scale_factor=f, mode="bilinear", align_corners=False)
         y = F.interpolate(self.pad(x), scale_factor=f, mode="bilinear", align_corners=False)
         return y[..., f:-f, f:-f]
 
@@ -98,6 +135,9 @@ class DispNet(nn.Module):
     Args:
         mode: ``"cube"`` or ``"equi"``.
         width_mult: channel multiplier (1.0 = SfMLearner's 32..512 channels).
+        pad: the layers' padding (default: :func:`net_padding` of ``mode``).
+        act: ``"elu"`` (default) or ``"relu"`` (SfMLearner's).
+        decoder: ``"nearest_conv"`` (default) or ``"deconv"``, see :func:`upconv`.
         levels: number of stride-2 stages (4..7); input height and width must be
             divisible by 2**levels.
     Input ``[N, 3, h, w]`` in [0, 1]; output a list of ``N_SCALES`` disparities in (0, 1),
@@ -106,13 +146,14 @@ class DispNet(nn.Module):
 
     KERNELS = (7, 5, 3, 3, 3, 3, 3)
 
-    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7, init_disp: float = 0.5, center: bool = False):
+    def __init__(self, mode: Mode = "cube", width_mult: float = 1.0, levels: int = 7, init_disp: float = 0.5, center: bool = False, pad: Pad | None = None, act: str = "elu", decoder: str = "nearest_conv"):
         super().__init__()
         if not N_SCALES <= levels <= 7:
             raise ValueError(f"levels must be in [{N_SCALES}, 7], got {levels}")
         self.mode, self.levels, self.center = mode, levels, center
         self.init_logit = math.log(init_disp / (1 - init_disp))
-        a = "elu"
+        a = act
+        mode = pad or net_padding(mode)  # the layers below only need the padding
         enc = _channels([32, 64, 128, 256, 512, 512, 512], width_mult, levels)
         dec = _channels([16, 32, 64, 128, 256, 512, 512], width_mult, levels)
         self.encoder = nn.ModuleList()
@@ -122,7 +163,7 @@ class DispNet(nn.Module):
             cin = c
         self.upconv, self.iconv, self.disp = nn.ModuleList(), nn.ModuleList(), nn.ModuleDict()
         for lvl in reversed(range(levels)):  # decoder stage lvl outputs resolution 1 / 2**lvl
-            self.upconv.append(conv(mode, cin, dec[lvl], 3, 1, a))
+            self.upconv.append(upconv(mode, cin, dec[lvl], decoder, a))
             skip = enc[lvl - 1] if lvl > 0 else 0
             extra = 1 if lvl < N_SCALES - 1 else 0  # upsampled coarser disparity (SfMLearner)
             self.iconv.append(conv(mode, dec[lvl] + skip + extra, dec[lvl], 3, 1, a))
@@ -141,7 +182,7 @@ class DispNet(nn.Module):
             feats.append(h)
         disps: dict[int, Tensor] = {}
         for i, lvl in enumerate(reversed(range(self.levels))):
-            h = self.upconv[i](F.interpolate(h, scale_factor=2, mode="nearest"))
+            h = up(self.upconv[i], h)
             parts = [h]
             if lvl > 0:
                 parts.append(feats[lvl - 1])
@@ -167,7 +208,7 @@ class PoseNet(nn.Module):
     Args:
         mode: ``"cube"`` or ``"equi"``.
         n_src: number of source frames (snippet length - 1).
-        width_mult, levels: as for :class:`DispNet`.
+        width_mult, levels, pad: as for :class:`DispNet`.
         single_pose: cube mode only; concatenate the six faces' bottleneck features and
             predict one pose (the paper's "single pose" baseline) instead of one per face.
     Input target ``[N, 3, h, w]`` and sources ``[N, n_src, 3, h, w]`` in [0, 1].
@@ -178,13 +219,14 @@ class PoseNet(nn.Module):
 
     KERNELS = (7, 5, 3, 3, 3, 3, 3)
 
-    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False):
+    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, pad: Pad | None = None, decoder: str = "nearest_conv"):
         super().__init__()
         if not N_SCALES <= levels <= 7:
             raise ValueError(f"levels must be in [{N_SCALES}, 7], got {levels}")
         if single_pose and mode != "cube":
             raise ValueError("single_pose needs cube mode")
         self.mode, self.n_src, self.levels, self.single_pose = mode, n_src, levels, single_pose
+        mode = pad or net_padding(mode)
         enc = _channels([16, 32, 64, 128, 256, 256, 256], width_mult, levels)
         self.encoder = nn.ModuleList()
         cin = 3 * (n_src + 1)
@@ -198,7 +240,7 @@ class PoseNet(nn.Module):
         self.mask_up, self.mask_pred = nn.ModuleList(), nn.ModuleDict()
         cin = enc[self.mask_from]
         for lvl in reversed(range(self.mask_from + 1)):
-            self.mask_up.append(conv(mode, cin, dec[lvl], 3))
+            self.mask_up.append(upconv(mode, cin, dec[lvl], decoder))
             if lvl < N_SCALES:
                 self.mask_pred[str(lvl)] = conv(mode, dec[lvl], n_src, 3, act=None)
             cin = dec[lvl]
@@ -217,7 +259,7 @@ class PoseNet(nn.Module):
         masks: dict[int, Tensor] = {}
         m = feats[self.mask_from]
         for i, lvl in enumerate(reversed(range(self.mask_from + 1))):
-            m = self.mask_up[i](F.interpolate(m, scale_factor=2, mode="nearest"))
+            m = up(self.mask_up[i], m)
             if lvl < N_SCALES:
                 masks[lvl] = torch.sigmoid(self.mask_pred[str(lvl)](m))
         return pose, [masks[s] for s in range(N_SCALES)]
@@ -259,16 +301,25 @@ class DepthPoseModel(nn.Module):
             0.2 m that sigmoid(0) would give.
         center_disp: pin the mean disparity logit (see :class:`DispNet`); for training
             without metric poses, where the depth scale is arbitrary anyway.
+        equi_pad: equirect networks' padding, ``"zero"`` (the paper's EQUI) or ``"circular"``.
+        act: DispNet's activation, ``"elu"`` or ``"relu"``.
+        rotation: PoseNet's rotation output, ``"axis_angle"`` or SfMLearner's ``"euler"``
+            (converted to axis-angle before anything else uses it).
+        init_disp: start DispNet at the geometric mean depth (False: sigmoid(0)).
+        decoder: both decoders' upsampling, see :func:`upconv`.
     """
 
-    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0, pose_width_mult: float | None = None, center_disp: bool = False):
+    def __init__(self, mode: Mode = "cube", n_src: int = 2, width_mult: float = 1.0, levels: int = 7, single_pose: bool = False, min_depth: float = 0.1, max_depth: float = 20.0, pose_width_mult: float | None = None, center_disp: bool = False, equi_pad: Pad = "zero", act: str = "elu", rotation: str = "axis_angle", init_disp: bool = True, decoder: str = "nearest_conv"):
         super().__init__()
-        self.mode, self.n_src = mode, n_src
+        if rotation not in ("axis_angle", "euler"):
+            raise ValueError(f"rotation must be 'axis_angle' or 'euler', got {rotation!r}")
+        self.mode, self.n_src, self.rotation = mode, n_src, rotation
         self.min_depth, self.max_depth = min_depth, max_depth
         lo, hi = 1 / max_depth, 1 / min_depth
-        init_disp = (1 / math.sqrt(min_depth * max_depth) - lo) / (hi - lo)
-        self.dispnet = DispNet(mode, width_mult, levels, init_disp, center_disp)
-        self.posenet = PoseNet(mode, n_src, width_mult if pose_width_mult is None else pose_width_mult, levels, single_pose)
+        disp0 = (1 / math.sqrt(min_depth * max_depth) - lo) / (hi - lo) if init_disp else 0.5
+        pad = net_padding(mode, equi_pad)
+        self.dispnet = DispNet(mode, width_mult, levels, disp0, center_disp, pad, act, decoder)
+        self.posenet = PoseNet(mode, n_src, width_mult if pose_width_mult is None else pose_width_mult, levels, single_pose, pad, decoder)
 
     def disp_to_depth(self, disp: Tensor) -> Tensor:
         """Sigmoid disparity -> range depth in metres, in [min_depth, max_depth]."""
@@ -293,16 +344,20 @@ class DepthPoseModel(nn.Module):
             tgt: [B, 6, 3, w, w] or [B, 3, H, W]. src: [B, n_src, 6, 3, w, w] or [B, n_src, 3, H, W].
         Returns:
             ``{"pose_vec": [B, n_src, 6], "pose": T_src_tgt [B, n_src, 4, 4] in the panorama
-            frame, "face_pose_vec": [B, 6, n_src, 6] per-face poses mapped to the panorama
-            frame (None unless one pose per face), "masks": list of [B, 6, n_src, w_s, w_s]
-            or [B, n_src, H_s, W_s]}``.
+            frame (the mean of the face poses), "face_pose_vec": [B, 6, n_src, 6] per-face
+            poses mapped to the panorama frame and "face_pose": their T_src_tgt
+            [B, n_src, 6, 4, 4] (both None unless one pose per face), "masks": list of
+            [B, 6, n_src, w_s, w_s] or [B, n_src, H_s, W_s]}``.
         """
         b = tgt.shape[0]
         if self.mode == "cube":
             src = src.transpose(1, 2).flatten(0, 1)  # [B*6, n_src, 3, w, w]
         vec, masks = self.posenet(self._flat(tgt), src)
-        face_vec = None
+        if self.rotation == "euler":
+            vec = torch.cat([vec[..., :3], matrix_to_axis_angle(euler_to_matrix(vec[..., 3:]))], -1)
+        face_vec = face_pose = None
         if self.mode == "cube" and not self.posenet.single_pose:
             face_vec = face_poses_to_panorama(vec.reshape(b, 6, self.n_src, 6))
+            face_pose = pose_vec_to_matrix(face_vec.transpose(1, 2))
             vec = face_vec.mean(1)
-        return {"pose_vec": vec, "pose": pose_vec_to_matrix(vec), "face_pose_vec": face_vec, "masks": [self._unflat(m, b) for m in masks]}
+        return {"pose_vec": vec, "pose": pose_vec_to_matrix(vec), "face_pose_vec": face_vec, "face_pose": face_pose, "masks": [self._unflat(m, b) for m in masks]}

@@ -21,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from panosuncg.errors import PanosuncgError
 
-Variant = Literal["full", "no_pose_consistency", "single_pose", "equi", "pose_gt", "noisy_pose_gt"]
+Variant = Literal["full", "no_pose_consistency", "single_pose", "equi", "equi_circular", "pose_gt", "noisy_pose_gt"]
 VARIANTS: tuple[str, ...] = Variant.__args__
 
 
@@ -82,6 +82,18 @@ class TrainConfig(BaseModel):
         0, ge=0, description="lambda_sm is 0 during the pose warm-up, then grows linearly to its value over this many steps"
     )
     depth_norm: bool = Field(True, description="warp with mean-normalised depth when poses are predicted (fixes the scale)")
+    center: bool = Field(True, description="pin DispNet's mean logit when the depth scale is free (needs depth_norm); not in the paper")
+    init_disp: bool = Field(True, description="DispNet starts at the geometric mean depth (False: sigmoid(0)); not in the paper")
+    activation: Literal["elu", "relu"] = Field("elu", description="DispNet's activation (SfMLearner: relu)")
+    decoder: Literal["nearest_conv", "deconv"] = Field(
+        "nearest_conv", description="decoder upsampling: nearest + padded conv, or SfMLearner's transposed conv"
+    )
+    rotation: Literal["axis_angle", "euler"] = Field("axis_angle", description="PoseNet's rotation parameters (SfMLearner: euler)")
+    fb_average: bool = Field(True, description="prediction: average each pair's forward and inverted backward pose")
+    amp: bool = Field(False, description="mixed precision (bfloat16 autocast) on CUDA; ignored on CPU")
+    threads: int | None = Field(None, ge=1, description="torch intra-op threads (None: torch's default)")
+    val_every: int = Field(0, ge=0, description="steps between validation passes on the val split (0: none)")
+    val_items: int = Field(64, ge=1, description="validation snippets per pass (a fixed, evenly spaced subset)")
     seed: int = 0
     num_workers: int = Field(0, ge=0)
     cache: bool = Field(True, description="keep decoded training items in memory")
@@ -103,8 +115,18 @@ class TrainConfig(BaseModel):
 
     @property
     def mode(self) -> str:
-        """Network layout: ``"equi"`` for the EQUI baseline, else ``"cube"``."""
-        return "equi" if self.variant == "equi" else "cube"
+        """Network layout: ``"equi"`` for the EQUI baselines, else ``"cube"``."""
+        return "equi" if self.variant in ("equi", "equi_circular") else "cube"
+
+    @property
+    def equi_pad(self) -> str:
+        """Equirect networks' padding: the paper's zeros, or circular for ``equi_circular``."""
+        return "circular" if self.variant == "equi_circular" else "zero"
+
+    @property
+    def face_warp(self) -> bool:
+        """Warp each target face with its own face's motion (the paper's "w/o L_pose")."""
+        return self.variant == "no_pose_consistency"
 
     @property
     def uses_gt_pose(self) -> bool:
@@ -114,7 +136,7 @@ class TrainConfig(BaseModel):
     @property
     def center_disp(self) -> bool:
         """Pin DispNet's mean logit: on whenever the depth scale is free (``depth_norm``, predicted poses)."""
-        return self.depth_norm and not self.uses_gt_pose
+        return self.center and self.depth_norm and not self.uses_gt_pose
 
     @property
     def lambda_pose(self) -> float:

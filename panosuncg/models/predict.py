@@ -1,10 +1,14 @@
 """Prediction: a trained (or the shipped) model -> a submission (SPEC section 6).
 
 For every trajectory of a split, depth is predicted for every frame (cubemap prediction
-converted back to an equirect at the ground-truth resolution) and the relative pose of
-every consecutive pair; the pair's pose is the mean of the forward estimate (target i,
-source i+1) and the inverted backward one (target i+1, source i), and ``poses.txt``
-chains them from the identity.
+converted back to an equirect at the ground-truth resolution). Poses are predicted as
+the model was trained: for frame pairs ``stride`` apart (the training snippet's spacing
+s). Each such pose is the mean of the forward estimate (target j, source j+s) and the
+inverted backward one (target j+s, source j) (``fb_average``). A consecutive pose
+T_{k+1,k} is the s-th root of those s-frame motions under constant velocity,
+exp(log(T_{j+s,j}) / s) in se(3), averaged over every window j..j+s that contains the
+interval k..k+1; ``poses.txt`` chains them from the identity. With s = 1 this is the
+plain forward/backward mean of each consecutive pair.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from panosuncg.geometry import (
     invert_pose,
     matrix_to_pose_vec,
     pose_vec_to_matrix,
+    se3_exp,
+    se3_log,
     write_tum,
 )
 from panosuncg.models.networks import DepthPoseModel
@@ -101,23 +107,56 @@ def predict_depth(model: DepthPoseModel, net_in: Tensor, height: int, width: int
 
 
 @torch.no_grad()
-def predict_pair_poses(model: DepthPoseModel, net_in: Tensor, snippet: int, batch_size: int = 16) -> Tensor:
-    """Relative poses T_{i+1, i} (frame i's camera into frame i+1's) of consecutive frames.
+def predict_stride_poses(model: DepthPoseModel, net_in: Tensor, snippet: int, stride: int = 1, fb_average: bool = True, batch_size: int = 16) -> Tensor:
+    """Relative poses T_{j+s, j} (frame j's camera into frame j+s's), s = ``stride``.
 
-    Each frame is the target of a snippet of neighbours (clamped at the trajectory ends).
+    Each frame is the target of a snippet of neighbours ``stride`` apart (clamped at the
+    trajectory ends), as in training.
 
     Args:
-        net_in: all frames of one trajectory, [N, ...] network input.
+        net_in: all frames of one trajectory, [N, ...] network input, N > stride.
+    Returns:
+        [N - s, 4, 4] float64.
+    """
+    n, half = len(net_in), snippet // 2
+    offsets = [(k - half) * stride for k in range(snippet) if k != half]
+    idx = (torch.arange(n)[:, None] + torch.tensor(offsets)[None]).clamp(0, n - 1)
+    T = torch.cat([model.pose(net_in[c], net_in[idx[c]])["pose"].double() for c in torch.arange(n).split(batch_size)])
+    forward = T[:-stride, offsets.index(stride)]  # target j, source j+s
+    if not fb_average:
+        return forward
+    backward = invert_pose(T[stride:, offsets.index(-stride)])  # target j+s, source j, inverted
+    return pose_vec_to_matrix((matrix_to_pose_vec(forward) + matrix_to_pose_vec(backward)) / 2)
+
+
+def consecutive_from_stride(T_stride: Tensor, stride: int) -> Tensor:
+    """Consecutive motions T_{k+1,k} [N-1, 4, 4] from s-frame motions T_{j+s,j} [N-s, 4, 4].
+
+    Constant velocity within a window: T_{k+1,k} = exp(log(T_{j+s,j}) / s) in se(3), the
+    mean twist over all windows j (max(0, k-s+1) <= j <= min(k, N-1-s)) that contain k.
+    """
+    if stride == 1:
+        return T_stride
+    m = len(T_stride)
+    n = m + stride
+    xi = se3_log(T_stride) / stride  # [m, 6]
+    k, j = torch.arange(n - 1)[:, None], torch.arange(m)[None]
+    member = ((j <= k) & (j > k - stride)).to(xi.dtype)  # [n-1, m]
+    return se3_exp(member @ xi / member.sum(1, keepdim=True))
+
+
+@torch.no_grad()
+def predict_pair_poses(model: DepthPoseModel, net_in: Tensor, snippet: int, stride: int = 1, fb_average: bool = True, batch_size: int = 16) -> Tensor:
+    """Relative poses T_{i+1, i} (frame i's camera into frame i+1's) of consecutive frames,
+    predicted at ``stride`` (the training stride; shortened to N-1 for shorter trajectories).
+
+    Args:
+        net_in: all frames of one trajectory, [N, ...] network input, N >= 2.
     Returns:
         [N-1, 4, 4] float64.
     """
-    n, half = len(net_in), snippet // 2
-    offsets = [k - half for k in range(snippet) if k != half]
-    idx = (torch.arange(n)[:, None] + torch.tensor(offsets)[None]).clamp(0, n - 1)
-    T = torch.cat([model.pose(net_in[c], net_in[idx[c]])["pose"].double() for c in torch.arange(n).split(batch_size)])
-    forward = T[:-1, offsets.index(1)]  # target i, source i+1
-    backward = invert_pose(T[1:, offsets.index(-1)])  # target i+1, source i, inverted
-    return pose_vec_to_matrix((matrix_to_pose_vec(forward) + matrix_to_pose_vec(backward)) / 2)
+    s = max(1, min(stride, len(net_in) - 1))
+    return consecutive_from_stride(predict_stride_poses(model, net_in, snippet, s, fb_average, batch_size), s)
 
 
 def chain_poses(rel: np.ndarray) -> np.ndarray:
@@ -178,6 +217,7 @@ def predict_dataset(
             "depth_scale": "relative",
             "variant": cfg.variant,
             "network_height": cfg.height,
+            "pose_stride": cfg.stride,
             "checkpoint": str(checkpoint) if checkpoint else f"shipped:{SHIPPED}",
         })
         for key, info in tqdm(trajs, disable=not progress, unit="traj", desc="predict"):
@@ -192,7 +232,7 @@ def predict_dataset(
                     with atomic_path(root / key / "depth" / f"{f:06d}.npy") as tmp:
                         np.save(tmp, d, allow_pickle=False)
             if n >= 2:
-                rel = predict_pair_poses(model, net_in, cfg.snippet, batch_size)
+                rel = predict_pair_poses(model, net_in, cfg.snippet, cfg.stride, cfg.fb_average, batch_size)
                 fps = float(read_json(tdir / "trajectory.json").get("fps", 5.0)) if (tdir / "trajectory.json").is_file() else 5.0
                 write_tum(root / key / "poses.txt", np.arange(n) / fps, chain_poses(rel.cpu().numpy()), header=f"predicted by panosuncg-baseline/{cfg.variant}")
         if as_zip:

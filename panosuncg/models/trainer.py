@@ -64,11 +64,16 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
         max_depth=cfg.max_depth,
         pose_width_mult=cfg.pose_width_mult,
         center_disp=cfg.center_disp,
+        equi_pad=cfg.equi_pad,
+        act=cfg.activation,
+        rotation=cfg.rotation,
+        init_disp=cfg.init_disp,
+        decoder=cfg.decoder,
     )
 
 
 def loss_weights(cfg: TrainConfig) -> LossWeights:
-    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask, cfg.depth_norm, cfg.full_res)
+    return LossWeights(cfg.lambda_pose, cfg.lambdas.sm, cfg.lambdas.exp, cfg.ssim, cfg.min_reproj, cfg.automask, cfg.depth_norm, cfg.full_res, cfg.face_warp)
 
 
 def make_dataset(cfg: TrainConfig, split: str = "train") -> Dataset:

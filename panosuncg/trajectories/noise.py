@@ -1,20 +1,23 @@
-"""The paper's "Noisy PoseGT" (SPEC section 7): phone-IMU constant biases along the motion.
+"""The paper's "Noisy PoseGT" (SPEC section 7): phone-IMU constant biases, per frame interval.
 
 Biases (the paper, citing Phone IMU 2016): gyroscope 8.1 mrad/s per axis,
 accelerometer 15 mg0 on x and y and 25 mg0 on z (g0 = 9.80665 m/s^2), IMU axes =
 camera axes (x right, y down, z forward). Each trajectory draws the six signs from
 its seed, and all biases are multiplied by ``noise_scale``.
 
-Integration, frame interval i = [t_i, t_{i+1}]:
+The noise enters where the method uses poses, the relative motion between frames. For
+each consecutive pair i -> i+1 (dt = t_{i+1} - t_i) the biases are integrated over that
+interval alone, starting from the true velocity at frame i (a visual-inertial tracker
+re-anchors each interval). With the true relative motion ``T_i^-1 T_{i+1} = (R, t)`` in
+frame i's camera frame, the noisy one is
 
-* gyroscope: the ground-truth body rate ``w_i = log(R_i^T R_{i+1}) / dt`` plus the bias
-  ``b_g``; the noisy orientation integrates it, ``R~_{i+1} = R~_i Exp((w_i + b_g) dt)``,
-  from ``R~_0 = R_0``. Without rotation the drift is exactly ``Exp(b_g t)``: an angle
-  ``|b_g| t``.
-* accelerometer: the bias ``b_a``, rotated into the world by the current noisy
-  orientation, is integrated twice into a position error, ``e_{i+1} = e_i + v_i dt +
-  (R~_i b_a) dt^2 / 2``, ``v_{i+1} = v_i + R~_i b_a dt``, added to the ground-truth
-  position. For a camera that does not turn, ``|e| = |b_a| t^2 / 2``.
+    (Exp(b_g dt) R,  t + b_a dt^2 / 2),
+
+about 0.16 deg and 6 mm at 5 fps and ``noise_scale`` 1. ``poses_noisy.txt`` chains
+these noisy relative motions from the true first pose, so it drifts along the
+trajectory as a tracker does, while each relative pose stays close to the truth.
+(The first version integrated the biases over the whole trajectory: metres of drift,
+relative poses dominated by noise.)
 
 The true motion itself is not re-integrated from simulated accelerations, so gravity
 leaking through the tilt error is not modelled: like the paper, the noisy poses are
@@ -64,26 +67,28 @@ def body_rates(T_wc: np.ndarray, timestamps: np.ndarray) -> np.ndarray:
     return (R[:-1].inv() * R[1:]).as_rotvec() / dt[:, None]
 
 
-def noisy_poses(T_wc: np.ndarray, timestamps: np.ndarray, seed: int, noise_scale: float = 1.0) -> np.ndarray:
-    """Corrupt ground-truth poses [N, 4, 4] (timestamps [N] s) with the IMU bias model -> [N, 4, 4]."""
+def noisy_relative_motions(T_wc: np.ndarray, timestamps: np.ndarray, seed: int, noise_scale: float = 1.0) -> np.ndarray:
+    """Noisy consecutive motions ``T~_i^-1 T~_{i+1}`` [N-1, 4, 4] (SPEC section 7), vectorised."""
     T_wc = np.asarray(T_wc, dtype=np.float64)
-    n = len(T_wc)
-    out = T_wc.copy()
-    if n < 2:
-        return out
     bg, ba = bias_vectors(seed, noise_scale)
-    dt = np.diff(timestamps)
-    steps = Rotation.from_rotvec((body_rates(T_wc, timestamps) + bg) * dt[:, None])
-    R = Rotation.from_matrix(T_wc[0, :3, :3])
-    err = np.zeros(3)
-    vel = np.zeros(3)
-    for i in range(n - 1):
-        acc = R.apply(ba)
-        err = err + vel * dt[i] + 0.5 * acc * dt[i] ** 2
-        vel = vel + acc * dt[i]
-        R = R * steps[i]
-        out[i + 1, :3, :3] = R.as_matrix()
-        out[i + 1, :3, 3] = T_wc[i + 1, :3, 3] + err
+    dt = np.diff(np.asarray(timestamps, dtype=np.float64))
+    rel = np.linalg.inv(T_wc[:-1]) @ T_wc[1:]
+    out = rel.copy()
+    out[:, :3, :3] = Rotation.from_rotvec(bg[None] * dt[:, None]).as_matrix() @ rel[:, :3, :3]
+    out[:, :3, 3] += 0.5 * ba[None] * dt[:, None] ** 2
+    return out
+
+
+def noisy_poses(T_wc: np.ndarray, timestamps: np.ndarray, seed: int, noise_scale: float = 1.0) -> np.ndarray:
+    """Ground-truth poses [N, 4, 4] (timestamps [N] s) -> the chain of noisy relative motions [N, 4, 4].
+
+    Starts at the true first pose; frame i+1 is frame i's noisy pose times the noisy
+    motion of interval i (:func:`noisy_relative_motions`).
+    """
+    T_wc = np.asarray(T_wc, dtype=np.float64)
+    out = T_wc.copy()
+    for i, rel in enumerate(noisy_relative_motions(T_wc, timestamps, seed, noise_scale) if len(T_wc) > 1 else []):
+        out[i + 1] = out[i] @ rel  # a running product: sequential by nature
     return out
 
 
@@ -91,22 +96,24 @@ def simulate_imu(T_wc: np.ndarray, timestamps: np.ndarray, seed: int, noise_scal
     """Simulated IMU readings with the same biases, one row per frame -> [N, 7].
 
     Columns: timestamp (s), gyroscope x y z (rad/s), accelerometer x y z (m/s^2), in
-    camera axes. Row i's gyroscope is the mean body rate over [t_i, t_{i+1}] plus the
-    bias (the last row repeats the previous rate), so integrating it as
-    :func:`noisy_poses` does reproduces the noisy orientations. The accelerometer is the
-    specific force ``R_i^T (a_i - g)`` (a_i from second differences of the positions)
-    plus the bias.
+    camera axes. Row i's gyroscope is the constant rate over [t_i, t_{i+1}] that turns
+    frame i's noisy orientation into frame i+1's, ``log(Exp(b_g dt) R_i^T R_{i+1}) / dt``
+    (the body rate plus the bias, up to second order; the last row repeats the previous
+    rate), so integrating it reproduces :func:`noisy_poses`' orientations. The
+    accelerometer is the specific force ``R_i^T (a_i - g)`` (a_i from second differences
+    of the positions) plus the bias.
     """
     T_wc = np.asarray(T_wc, dtype=np.float64)
-    bg, ba = bias_vectors(seed, noise_scale)
+    _, ba = bias_vectors(seed, noise_scale)
     n = len(T_wc)
     gyro = np.zeros((n, 3))
     acc_w = np.zeros((n, 3))
     if n >= 2:
-        w = body_rates(T_wc, timestamps)
+        rel = noisy_relative_motions(T_wc, timestamps, seed, noise_scale)
+        w = Rotation.from_matrix(rel[:, :3, :3]).as_rotvec() / np.diff(timestamps)[:, None]
         gyro[:-1], gyro[-1] = w, w[-1]
     if n >= 3:
         p = T_wc[:, :3, 3]
         acc_w = np.gradient(np.gradient(p, timestamps, axis=0), timestamps, axis=0)
     f = np.einsum("nji,nj->ni", T_wc[:, :3, :3], acc_w - GRAVITY)
-    return np.column_stack([timestamps, gyro + bg, f + ba])
+    return np.column_stack([timestamps, gyro, f + ba])
