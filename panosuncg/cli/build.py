@@ -19,7 +19,7 @@ import click
                    "a worker past it is restarted and its task retried.")
 def command(config: str, out: str, resume: bool, workers: int | None, scheduler: str | None, threads: int | None,
             memory_limit: str | None) -> None:
-    """Build a dataset from CONFIG: a preset name (tiny, small, panosuncg) or a TOML file."""
+    """Build a dataset from CONFIG: a preset name (tiny, small, paper, panosuncg) or a TOML file."""
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

@@ -54,6 +54,12 @@ def cube_pad(x: Tensor, pad: int) -> Tensor:
         raise ValueError(f"pad {pad} larger than face size {w}")
     b = n // 6
     index = _pad_index(w, pad).to(x.device)
+    if c > 1 and x.is_contiguous(memory_format=torch.channels_last):
+        # [B*6, w, w, C] in memory: the six faces are one [B, 6*w*w, C] view, so the gather is
+        # the only copy and its result is channels-last again
+        flat = x.permute(0, 2, 3, 1).reshape(b, 6 * w * w, c)
+        out = flat.index_select(1, index.reshape(-1))
+        return out.reshape(n, w + 2 * pad, w + 2 * pad, c).permute(0, 3, 1, 2)
     flat = x.reshape(b, 6, c, w * w).transpose(1, 2).reshape(b, c, 6 * w * w)
     out = flat.index_select(2, index.reshape(-1)).reshape(b, c, 6, w + 2 * pad, w + 2 * pad)
     return out.transpose(1, 2).reshape(n, c, w + 2 * pad, w + 2 * pad)

@@ -20,7 +20,13 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from panosuncg.geometry import CubePad, euler_to_matrix, face_rotations, matrix_to_axis_angle, pose_vec_to_matrix
+from panosuncg.geometry import (
+    CubePad,
+    euler_to_matrix,
+    face_rotations,
+    matrix_to_axis_angle,
+    pose_vec_to_matrix,
+)
 
 Mode = Literal["cube", "equi"]
 Pad = Literal["cube", "circular", "zero"]

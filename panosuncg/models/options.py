@@ -90,8 +90,12 @@ class TrainConfig(BaseModel):
     )
     rotation: Literal["axis_angle", "euler"] = Field("axis_angle", description="PoseNet's rotation parameters (SfMLearner: euler)")
     fb_average: bool = Field(True, description="prediction: average each pair's forward and inverted backward pose")
+    channels_last: bool = Field(True, description="keep activations channels-last (faster convolutions and cube padding on CPU)")
     amp: bool = Field(False, description="mixed precision (bfloat16 autocast) on CUDA; ignored on CPU")
     threads: int | None = Field(None, ge=1, description="torch intra-op threads (None: torch's default)")
+    noise_scale: float | None = Field(
+        None, ge=0, description="noisy_pose_gt: recompute the noisy chain at this bias scale (None: poses_noisy.txt as built)"
+    )
     val_every: int = Field(0, ge=0, description="steps between validation passes on the val split (0: none)")
     val_items: int = Field(64, ge=1, description="validation snippets per pass (a fixed, evenly spaced subset)")
     seed: int = 0
@@ -149,7 +153,7 @@ def _resolve(path: str | os.PathLike, relative_to: Path | None = None) -> Path:
     if relative_to is not None and not p.is_absolute() and (relative_to / p).is_file():
         return relative_to / p
     if not p.is_file() and not p.suffix:
-        packaged = resources.files("panosuncg") / "configs" / f"{p.name}.toml"
+        packaged = resources.files("panosuncg") / "configs" / f"{p.as_posix()}.toml"  # "full", "ablations/l1"
         if packaged.is_file():
             return Path(str(packaged))
     return p

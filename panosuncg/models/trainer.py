@@ -12,6 +12,12 @@ translation, the photometric loss carries no depth structure, and Adam lets the
 smoothness term flatten DispNet for good within ~100 steps (measured on `small`); so
 lambda_sm is also 0 during the warm-up and then ramps in over ``sm_ramp_steps``.
 
+Validation (``val_every``): a fixed, evenly spaced subset of the val split is scored
+every ``val_every`` steps into ``val_log.csv``: the objective (at full loss weights), the
+depth AbsRel after per-panorama median scaling, and the relative-pose errors of the
+target -> source motions (translation after a least-squares scale over the subset,
+metres; rotation, degrees). These are the learning curves of the experiment records.
+
 Incremental training (the paper's section 5.1): training starts on the first
 ``start_batches * batch_size`` items of a seeded permutation; after each pass over the
 current subset, if the pass's mean loss is below gamma (or the stage has lasted
@@ -20,6 +26,7 @@ current subset, if the pass's mean loss is below gamma (or the stage has lasted
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import math
@@ -27,6 +34,7 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 from pydantic import ValidationError
 from torch.utils.data import DataLoader, Dataset, Subset
@@ -40,7 +48,8 @@ from panosuncg.models.options import TrainConfig, dump_config
 CHECKPOINT = "checkpoint.pt"
 LOG_FIELDS = ("step", "epoch", "subset", "gamma", "loss", "rec", "pose", "sm", "exp", "lr", "samples_per_s", "elapsed_s")
 # settings that may change between a run and its resumption
-RESUMABLE = {"max_steps", "max_minutes", "num_workers", "out_dir", "log_every", "ckpt_every", "device", "cache", "dataset"}
+RESUMABLE = {"max_steps", "max_minutes", "num_workers", "out_dir", "log_every", "ckpt_every", "device", "cache", "dataset", "amp", "threads", "channels_last"}
+VAL_FIELDS = ("step", "elapsed_s", "loss", "rec", "abs_rel", "rpe_t", "rpe_r")
 
 
 def resolve_device(name: str) -> torch.device:
@@ -113,13 +122,19 @@ class Trainer:
         if ckpt.exists() and not resume:
             raise PanosuncgError("run directory already has a checkpoint; pass --resume or choose another --out", self.out)
         self.device = resolve_device(cfg.device)
+        if cfg.threads is not None:
+            torch.set_num_threads(cfg.threads)
         torch.manual_seed(cfg.seed)
         self.model = build_model(cfg).to(self.device)
+        if cfg.channels_last:
+            self.model = self.model.to(memory_format=torch.channels_last)
         self.optim = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, betas=cfg.betas)
         self.weights = loss_weights(cfg)
         # the pose warm-up matters only where PoseNet's poses drive the warp
         self.warmup = 0 if cfg.uses_gt_pose else cfg.pose_warmup_steps
         self.data = make_dataset(cfg)
+        self.val = self._val_subset() if cfg.val_every else None
+        self._noisy = self._noisy_chains() if cfg.variant == "noisy_pose_gt" and cfg.noise_scale is not None else None
         n = len(self.data)
         self.order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed)).tolist()
         inc = cfg.incremental
@@ -212,8 +227,96 @@ class Trainer:
         return dataclasses.replace(self.weights, sm=self.weights.sm * frac)
 
     def _pose_override(self, batch: dict) -> torch.Tensor | None:
+        if self._noisy is not None:
+            rows = []
+            for scene, traj, frames in zip(batch["scene"], batch["traj"], batch["frames"], strict=True):
+                chain, f = self._noisy[(scene, traj)], frames.numpy()
+                rows.append(torch.from_numpy(np.linalg.inv(chain[f]) @ chain[f[len(f) // 2]]))
+            return torch.stack(rows).float().to(self.device)
         key = {"pose_gt": "pose_gt", "noisy_pose_gt": "pose_noisy"}.get(self.cfg.variant)
         return batch[key].to(self.device) if key else None
+
+    def _noisy_chains(self) -> dict[tuple[str, str], np.ndarray]:
+        """SPEC section 7 noisy poses at ``cfg.noise_scale`` per training trajectory (same seeds as the build)."""
+        from panosuncg.fileio import read_json
+        from panosuncg.trajectories.noise import noisy_poses
+
+        trajs = getattr(self.data, "_trajs", None)
+        if trajs is None:
+            raise PanosuncgError("noise_scale needs a built dataset (its trajectories' noise seeds)", self.cfg.dataset)
+        out = {}
+        for tr in trajs:
+            meta = read_json(Path(self.cfg.dataset) / tr.scene / tr.traj / "trajectory.json")
+            seed, fps = meta.get("noise_model", {}).get("seed"), float(meta.get("fps", 5.0))
+            if seed is None:
+                raise PanosuncgError("trajectory.json has no noise_model seed", Path(self.cfg.dataset) / tr.scene / tr.traj)
+            out[(tr.scene, tr.traj)] = noisy_poses(tr.poses, np.arange(len(tr.poses)) / fps, int(seed), self.cfg.noise_scale)
+        return out
+
+    def _val_subset(self) -> Dataset:
+        ds = make_dataset(self.cfg, "val")
+        n = min(self.cfg.val_items, len(ds))
+        return Subset(ds, np.linspace(0, len(ds) - 1, n).round().astype(int).tolist())
+
+    def _autocast(self):
+        on = self.cfg.amp and self.device.type == "cuda"
+        return torch.autocast("cuda", dtype=torch.bfloat16, enabled=on) if on else contextlib.nullcontext()
+
+    @torch.no_grad()
+    def validate(self) -> dict[str, float]:
+        """Scores of the val subset (see the module docstring); the model is left in train mode."""
+        from panosuncg.geometry import matrix_to_axis_angle
+
+        self.model.eval()
+        sums, n_batches, abs_rel, tp, tq, rot = {"loss": 0.0, "rec": 0.0}, 0, [], [], [], []
+        loader = DataLoader(self.val, batch_size=self.cfg.batch_size, shuffle=False, num_workers=0, collate_fn=_collate)
+        for batch in loader:
+            rgb = batch["rgb"].to(self.device)
+            with self._autocast():
+                parts = compute_losses(self.model, rgb, self.weights, self._val_override(batch))
+            for k in sums:
+                sums[k] += float(parts[k])
+            n_batches += 1
+            t = rgb.shape[1] // 2
+            pred = self.model.disp_to_depth(self.model.depth(rgb[:, t])[0]).float().cpu()
+            gt, valid = batch["depth"], batch["valid"]
+            for p, g, v in zip(pred, gt, valid, strict=True):
+                if v.any():
+                    p, g = p[v], g[v]
+                    p = p * (g.median() / p.median())
+                    abs_rel.append(float(((p - g).abs() / g).mean()))
+            src = [i for i in range(rgb.shape[1]) if i != t]
+            T = self.model.pose(rgb[:, t], rgb[:, src])["pose"].double().cpu()
+            G = batch["pose_gt"][:, src].double()
+            tp.append(T[..., :3, 3].reshape(-1, 3))
+            tq.append(G[..., :3, 3].reshape(-1, 3))
+            rot.append(matrix_to_axis_angle(G[..., :3, :3].transpose(-1, -2) @ T[..., :3, :3]).norm(dim=-1).reshape(-1))
+        self.model.train()
+        tp_, tq_ = torch.cat(tp), torch.cat(tq)
+        den = float((tp_ * tp_).sum())
+        scale = float((tp_ * tq_).sum()) / den if den > 0 else 1.0
+        return {
+            "loss": sums["loss"] / max(n_batches, 1),
+            "rec": sums["rec"] / max(n_batches, 1),
+            "abs_rel": float(np.mean(abs_rel)) if abs_rel else math.nan,
+            "rpe_t": float((scale * tp_ - tq_).norm(dim=-1).mean()),
+            "rpe_r": float(torch.rad2deg(torch.cat(rot)).mean()),
+        }
+
+    def _val_override(self, batch: dict) -> torch.Tensor | None:
+        if self.cfg.variant == "noisy_pose_gt":  # val trajectories have no training chain: their built noisy poses
+            return batch["pose_noisy"].to(self.device)
+        return self._pose_override(batch)
+
+    def _log_val(self, elapsed: float) -> None:
+        path = self.out / "val_log.csv"
+        new = not path.exists()
+        row = {"step": self.state["step"], "elapsed_s": elapsed, **self.validate()}
+        with open(path, "a", newline="") as f:
+            w = csv.DictWriter(f, VAL_FIELDS)
+            if new:
+                w.writeheader()
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
 
     def train(self, max_steps: int | None = None, max_minutes: float | None = None, progress: bool = True) -> dict:
         """Train until ``max_steps`` (total, default cfg.max_steps) or ``max_minutes`` of this call.
@@ -242,7 +345,8 @@ class Trainer:
             while st["step"] < max_steps and stopped == "max_steps":
                 for batch in self._epoch_loader():
                     t0 = time.perf_counter()
-                    parts = compute_losses(self.model, batch["rgb"].to(self.device), self._weights_at(st["step"]), self._pose_override(batch))
+                    with self._autocast():
+                        parts = compute_losses(self.model, batch["rgb"].to(self.device), self._weights_at(st["step"]), self._pose_override(batch))
                     loss = parts["loss"]
                     if not torch.isfinite(loss):
                         raise PanosuncgError(f"loss became {float(loss)} at step {st['step'] + 1}", self.out)
@@ -270,6 +374,8 @@ class Trainer:
                             tb.add_scalar(f"train/{k}", last[k], st["step"])
                         tb.add_scalar("train/subset", st["subset"], st["step"])
                         tb.add_scalar("train/samples_per_s", rate, st["step"])
+                    if self.val is not None and (st["step"] % cfg.val_every == 0 or st["step"] == max_steps):
+                        self._log_val(elapsed)
                     if st["step"] >= max_steps:
                         break
                     if max_minutes is not None and time.perf_counter() - start >= 60 * max_minutes:

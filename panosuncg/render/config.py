@@ -1,6 +1,6 @@
 """Dataset build configuration: a validated TOML file or a shipped preset.
 
-Presets live in ``panosuncg/presets/build_<name>.toml`` (``tiny``, ``small``,
+Presets live in ``panosuncg/presets/build_<name>.toml`` (``tiny``, ``small``, ``paper``,
 ``panosuncg``). ``CONFIG`` on the command line is a preset name or a TOML path. Unknown
 keys, wrong types and impossible values raise one :class:`PanosuncgError` naming the
 file and the dotted key. Example::
@@ -38,7 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from panosuncg.errors import PanosuncgError
 from panosuncg.render.renderer import MODALITIES, RenderSettings
 
-PRESETS = ("tiny", "small", "panosuncg")
+PRESETS = ("tiny", "small", "panosuncg", "paper")
 
 
 class _Strict(BaseModel):
