@@ -194,8 +194,11 @@ def predict_dataset(
     device: str = "auto",
     batch_size: int = 16,
     progress: bool = True,
+    fb_average: bool | None = None,
 ) -> Path:
     """Write a submission for ``split`` of ``dataset`` to ``out`` (a new directory, or a ``.zip``).
+
+    ``fb_average`` (None: the model config's) overrides forward/backward pose averaging.
 
     Returns:
         ``out``. Raises PanosuncgError if ``out`` exists and is not empty.
@@ -232,7 +235,8 @@ def predict_dataset(
                     with atomic_path(root / key / "depth" / f"{f:06d}.npy") as tmp:
                         np.save(tmp, d, allow_pickle=False)
             if n >= 2:
-                rel = predict_pair_poses(model, net_in, cfg.snippet, cfg.stride, cfg.fb_average, batch_size)
+                fb = cfg.fb_average if fb_average is None else fb_average
+                rel = predict_pair_poses(model, net_in, cfg.snippet, cfg.stride, fb, batch_size)
                 fps = float(read_json(tdir / "trajectory.json").get("fps", 5.0)) if (tdir / "trajectory.json").is_file() else 5.0
                 write_tum(root / key / "poses.txt", np.arange(n) / fps, chain_poses(rel.cpu().numpy()), header=f"predicted by panosuncg-baseline/{cfg.variant}")
         if as_zip:

@@ -1,0 +1,141 @@
+"""Tables 1 and 2 (Markdown) from the committed run records only, no retraining.
+
+    PYTHONPATH=$PWD .venv/bin/python experiments/tables.py [--records experiments/records] [--out experiments/TABLES.md]
+
+Every number comes from ``<records>/<row>/seed<N>.json`` (written by ``run.py``): the mean
+over seeds and, with two or more seeds, the sample standard deviation (``mean ± sd``,
+the seed count in its own column). Table 2 puts the zero-motion floor (a prediction that
+never moves, on the same test trajectories) beside every RPE, at consecutive frames and
+at the row's training stride; rows whose warp used (noisy) ground-truth poses are marked
+``†``: their PoseNet was never trained, so their RPE is that of an untrained network. The
+training table gives the steps, the wall time, the machine and the validation AbsRel at
+half and at the end of training (the learning curve has flattened when these agree).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import tomllib
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+DEPTH = (("abs_rel", "AbsRel"), ("sq_rel", "SqRel"), ("rmse", "RMSE"), ("rmse_log", "RMSE log"),
+         ("delta1", "δ<1.25"), ("delta2", "δ<1.25²"), ("delta3", "δ<1.25³"))
+
+
+def load_records(records: Path) -> dict[str, list[dict]]:
+    """``{row: [record, ...]}`` sorted by seed; unreadable files are an error naming the file."""
+    out: dict[str, list[dict]] = {}
+    for path in sorted(records.glob("*/seed*.json")):
+        try:
+            rec = json.loads(path.read_text(encoding="utf-8"))
+            out.setdefault(rec["row"], []).append(rec)
+        except (OSError, ValueError, KeyError) as exc:
+            raise SystemExit(f"{path}: unreadable run record ({exc})") from None
+    for recs in out.values():
+        recs.sort(key=lambda r: r["seed"])
+    return out
+
+
+def _fmt(values: list[float], digits: int) -> str:
+    if not values:
+        return "-"
+    mean = statistics.fmean(values)
+    if len(values) < 2:
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ± {statistics.stdev(values):.{digits}f}"
+
+
+def _order(rows_file: Path, present: dict) -> list[tuple[str, dict]]:
+    rows = tomllib.loads(rows_file.read_text(encoding="utf-8"))["rows"] if rows_file.is_file() else {}
+    known = [(k, v) for k, v in rows.items() if k in present]
+    return known + [(k, {}) for k in sorted(present) if k not in rows]
+
+
+def table1(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -> str:
+    lines = ["| Method | seeds | " + " | ".join(n for _, n in DEPTH) + " |", "|---|---|" + "---|" * len(DEPTH)]
+    refs = [r["reference"] for rs in recs.values() for r in rs if r.get("reference")]
+    if refs:
+        lines.append("| constant depth (reference) | - | " + " | ".join(_fmt([refs[0][k]], 3) for k, _ in DEPTH) + " |")
+    for row, spec in order:
+        if 1 not in spec.get("tables", [1, 2]):
+            continue
+        rs = recs[row]
+        label = rs[0].get("label", row) + (" †" if rs[0].get("pose_gt") else "")
+        cells = [_fmt([r["test"]["depth"][k] for r in rs], 3) for k, _ in DEPTH]
+        lines.append(f"| {label} | {len(rs)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table2(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -> str:
+    head = ("| Method | seeds | stride s | RPE-T consec. (m) | zero motion | RPE-R consec. (deg) | zero motion "
+            "| RPE-T @ s (m) | zero motion | RPE-R @ s (deg) | zero motion |")
+    lines = [head, "|---|---|---|" + "---|" * 8]
+    for row, spec in order:
+        if 2 not in spec.get("tables", [1, 2]):
+            continue
+        rs = recs[row]
+        label = rs[0].get("label", row) + (" †" if rs[0].get("pose_gt") else "")
+        strides = sorted({r["test"]["pose"]["stride"]["delta"] for r in rs})
+        cells = []
+        for part in ("consecutive", "stride"):
+            for m, d in (("rpe_t", 4), ("rpe_r", 3)):
+                cells.append(_fmt([r["test"]["pose"][part][m] for r in rs], d))
+                cells.append(_fmt([r["test"]["pose"]["zero_motion"][part][m] for r in rs], d))
+        lines.append(f"| {label} | {len(rs)} | {'/'.join(map(str, strides))} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _val_at(curve: list[dict], frac: float) -> float | None:
+    if not curve:
+        return None
+    target = frac * curve[-1]["step"]
+    return min(curve, key=lambda p: abs(p["step"] - target))["abs_rel"]
+
+
+def training_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -> str:
+    lines = ["| Method | seeds | steps | wall time per seed (h) | machine | val AbsRel at 1/2 | val AbsRel at end |", "|---|---|---|---|---|---|---|"]
+    for row, _ in order:
+        rs = recs[row]
+        steps = sorted({r["train"]["step"] for r in rs if r["train"].get("step") is not None})
+        hours = [r["train"]["elapsed_s"] / 3600 for r in rs if r["train"].get("elapsed_s") is not None]
+        machines = sorted({r["machine"].get("gpu") or r["machine"].get("cpu", "?") for r in rs})
+        half = [v for r in rs if (v := _val_at(r.get("val_curve", []), 0.5)) is not None]
+        end = [v for r in rs if (v := _val_at(r.get("val_curve", []), 1.0)) is not None]
+        lines.append(f"| {rs[0].get('label', row)} | {len(rs)} | {'/'.join(map(str, steps)) or '-'} | {_fmt(hours, 2)} | "
+                     f"{'; '.join(machines)} | {_fmt(half, 3)} | {_fmt(end, 3)} |")
+    return "\n".join(lines)
+
+
+def render(records: Path, rows_file: Path = HERE / "rows.toml") -> str:
+    recs = load_records(records)
+    if not recs:
+        raise SystemExit(f"{records}: no run records (experiments/run.py writes them)")
+    order = _order(rows_file, recs)
+    return "\n\n".join([
+        "## Table 1: depth on the test split (median-scaled)", table1(recs, order),
+        "## Table 2: relative pose error on the test split", table2(recs, order),
+        "† the warp used (noisy) ground-truth poses: PoseNet was not trained, its RPE is an untrained network's.",
+        "## Training", training_table(recs, order),
+    ]) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--records", type=Path, default=HERE / "records")
+    ap.add_argument("--rows", type=Path, default=HERE / "rows.toml")
+    ap.add_argument("--out", type=Path, help="write the Markdown here (default: stdout)")
+    args = ap.parse_args(argv)
+    text = render(args.records, args.rows)
+    if args.out:
+        args.out.write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,93 @@
+"""experiments/: the table script on synthetic run records, and the stride RPE helper."""
+
+import importlib.util
+import json
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from panosuncg.geometry import level_camera_rotation, make_pose
+
+EXP = Path(__file__).resolve().parents[1] / "experiments"
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(f"experiments_{name}", EXP / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(EXP))
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(EXP))
+    return mod
+
+
+DEPTH = ("abs_rel", "sq_rel", "rmse", "rmse_log", "delta1", "delta2", "delta3")
+
+
+def _record(row: str, seed: int, abs_rel: float, rpe_r: float, pose_gt: bool = False, stride: int = 3) -> dict:
+    part = lambda d, t, r: {"delta": d, "pairs": 10, "rpe_t": t, "rpe_r": r}  # noqa: E731
+    return {
+        "schema": 1, "row": row, "label": row.upper(), "pose_gt": pose_gt, "seed": seed,
+        "machine": {"cpu": "TestCPU", "gpu": None},
+        "train": {"step": 100, "elapsed_s": 3600.0 * (1 + seed), "stopped": "max_steps"},
+        "val_curve": [{"step": 50, "abs_rel": 0.5}, {"step": 100, "abs_rel": abs_rel + 0.01}],
+        "test": {
+            "depth": {k: abs_rel if k == "abs_rel" else 0.5 for k in DEPTH},
+            "pose": {
+                "consecutive": part(1, 0.01, rpe_r),
+                "stride": part(stride, 0.03, 3 * rpe_r),
+                "zero_motion": {"consecutive": part(1, 0.1, 2.25), "stride": part(stride, 0.3, 6.75)},
+            },
+        },
+        "reference": {k: 0.9 for k in DEPTH},
+    }
+
+
+def test_tables_from_records_only(tmp_path):
+    tables = _load("tables")
+    vals = {"full": [0.20, 0.22, 0.27], "pose_gt": [0.15]}
+    for row, absrels in vals.items():
+        for seed, a in enumerate(absrels):
+            rec = _record(row, seed, a, 1.0 + seed, pose_gt=row == "pose_gt")
+            (tmp_path / row).mkdir(exist_ok=True)
+            (tmp_path / row / f"seed{seed}.json").write_text(json.dumps(rec))
+    md = tables.render(tmp_path, EXP / "rows.toml")
+    t1 = md.split("## Table 2")[0]
+    full_line = next(line for line in t1.splitlines() if line.startswith("| FULL |"))
+    mean, sd = statistics.fmean(vals["full"]), statistics.stdev(vals["full"])
+    assert f"| 3 | {mean:.3f} ± {sd:.3f} |" in full_line
+    assert "| constant depth (reference) | - | 0.900 |" in t1
+    assert "| POSE_GT † | 1 | 0.150 |" in t1  # one seed: no spread; PoseGT rows marked
+    t2 = md.split("## Table 2")[1].split("## Training")[0]
+    line = next(line for line in t2.splitlines() if line.startswith("| FULL |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    # seeds, stride, then each RPE with its zero-motion floor beside it: consecutive, then at the stride
+    assert cells[1:4] == ["3", "3", "0.0100 ± 0.0000"] and cells[4] == "0.1000 ± 0.0000"
+    assert cells[5] == "2.000 ± 1.000" and cells[6] == "2.250 ± 0.000"
+    assert cells[9] == "6.000 ± 3.000" and cells[10] == "6.750 ± 0.000"
+    assert "| POSE_GT † |" in t2 and "PoseNet was not trained" in md
+    train = md.split("## Training")[1]
+    assert "TestCPU" in train and "| 100 | 2.00 ± 1.00 |" in train
+    # a record that does not parse is named
+    (tmp_path / "full" / "seed9.json").write_text("{")
+    with pytest.raises(SystemExit, match="seed9.json"):
+        tables.render(tmp_path, EXP / "rows.toml")
+
+
+def test_rpe_delta_of_zero_motion_is_the_motion_over_delta_frames():
+    evaluate = _load("evaluate")
+    n = 10
+    k = np.arange(n)
+    Q = make_pose(level_camera_rotation(0.02 * k), np.column_stack([0.1 * k, np.zeros(n), np.full(n, 1.5)]))
+    zero = np.broadcast_to(np.eye(4), Q.shape).copy()
+    for delta in (1, 3):
+        rt, rr = evaluate.rpe_delta(zero, Q, delta)
+        assert rt.shape == (n - delta,)
+        assert np.allclose(rr, np.degrees(0.02 * delta)) and np.allclose(rt, np.linalg.norm(
+            (np.linalg.inv(Q[:-delta]) @ Q[delta:])[:, :3, 3], axis=-1))
+        rt, rr = evaluate.rpe_delta(Q, Q, delta)
+        assert rt.max() < 1e-12 and rr.max() < 1e-6
