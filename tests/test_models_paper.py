@@ -5,10 +5,10 @@ import pytest
 import torch
 
 from panosuncg import geometry as G
-from panosuncg.models.losses import LossWeights, compute_losses, smoothness_loss, smoothness_map
+from panosuncg.models.losses import LossWeights, compute_losses, smoothness_loss
 from panosuncg.models.networks import DepthPoseModel, DispNet
 from panosuncg.models.options import load_config
-from panosuncg.models.predict import consecutive_from_stride, predict_pair_poses
+from panosuncg.models.predict import predict_pair_poses
 from panosuncg.models.synthetic import Room, render_frame
 from panosuncg.models.trainer import build_model
 
@@ -27,6 +27,8 @@ def test_smoothness_sees_one_face_scaled_against_the_others():
 
 
 def test_smoothness_of_a_disparity_continuous_across_faces_has_no_seam_penalty():
+    from panosuncg.models.losses import smoothness_map
+
     for seed in range(2):
         _, depth = render_frame(Room(seed, 2), 0, "cube", 64)  # analytic box room, faces 32 x 32
         m = smoothness_map((1 / depth)[None], "cube")[:, 0]  # [6, w, w]
@@ -87,6 +89,8 @@ def test_consecutive_poses_of_a_stride_s_model_are_as_good_as_at_stride_s(stride
 
 
 def test_se3_root_of_a_constant_motion_is_exact():
+    from panosuncg.models.predict import consecutive_from_stride
+
     step = G.pose_vec_to_matrix(torch.tensor([0.1, -0.02, 0.05, 0.03, -0.2, 0.1], dtype=torch.float64))
     T3 = torch.linalg.matrix_power(step, 3)
     rel = consecutive_from_stride(T3.expand(4, 4, 4), 3)  # 4 windows of 3 -> 6 intervals
