@@ -1,5 +1,7 @@
 """Issue 22's defects of the baseline against the paper, each pinned by a test."""
 
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -176,3 +178,26 @@ def test_relu_dispnet_and_deconv_decoder_keep_the_output_shapes():
     net = DispNet("cube", width_mult=0.25, levels=4, act="relu", decoder="deconv")
     out = net(torch.rand(6, 3, 16, 16))
     assert [tuple(d.shape) for d in out] == [(6, 1, 16 // 2**s, 16 // 2**s) for s in range(4)]
+
+
+def test_noisy_pose_gt_at_a_larger_scale_and_validation_curves(tmp_path):
+    from panosuncg.models.synthetic import write_synthetic_dataset
+    from panosuncg.models.trainer import Trainer
+    from panosuncg.trajectories.noise import noisy_poses
+
+    ds = write_synthetic_dataset(tmp_path / "ds", {"train": 1, "val": 1}, frames=5, height=32)
+    cfg = load_config("tiny", variant="noisy_pose_gt", dataset=str(ds), noise_scale=10.0, max_steps=2, val_every=1,
+                      val_items=2, stride=1, pose_warmup_steps=0)
+    trainer = Trainer(cfg, tmp_path / "run")
+    batch = next(iter(trainer._epoch_loader()))
+    T = trainer._pose_override(batch)
+    meta = json.loads((ds / batch["scene"][0] / "traj_00" / "trajectory.json").read_text())
+    _, gt = G.read_tum(ds / batch["scene"][0] / "traj_00" / "poses.txt")
+    chain = noisy_poses(gt, np.arange(len(gt)) / meta["fps"], meta["noise_model"]["seed"], 10.0)
+    f = batch["frames"][0].numpy()
+    assert torch.allclose(T[0].double(), torch.from_numpy(np.linalg.inv(chain[f]) @ chain[f[1]]), atol=1e-5)
+    assert not torch.allclose(T[0], batch["pose_noisy"][0], atol=1e-4)  # the built file is at scale 1
+    trainer.train(progress=False)
+    rows = (tmp_path / "run" / "val_log.csv").read_text().splitlines()
+    assert rows[0].split(",") == ["step", "elapsed_s", "loss", "rec", "abs_rel", "rpe_t", "rpe_r"] and len(rows) == 3
+    assert all(np.isfinite(float(x)) for x in rows[-1].split(","))

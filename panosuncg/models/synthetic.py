@@ -155,6 +155,7 @@ def write_synthetic_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | 
     """
     from panosuncg.fileio import sha256_file, write_depth_exr, write_json, write_png
     from panosuncg.render.manifest import make_manifest
+    from panosuncg.trajectories.noise import noise_model, noise_seed, noisy_poses
 
     root = Path(root)
     n_scenes = n_scenes or {"train": 2, "val": 1, "test": 1}
@@ -172,9 +173,9 @@ def write_synthetic_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | 
                 write_depth_exr(tdir / "depth" / f"{f:06d}.exr", depth[0].numpy())
             stamps = np.arange(frames) / fps
             write_tum(tdir / "poses.txt", stamps, room.T_wc)
-            noisy = room.T_wc @ np.stack([_pose_noise(0)(torch.tensor([float(f)])).numpy()[0] for f in range(frames)])
-            write_tum(tdir / "poses_noisy.txt", stamps, noisy)
-            write_json(tdir / "trajectory.json", {"fps": fps, "source": "panosuncg.models.synthetic"})
+            nseed = noise_seed(seed, len(trajs))
+            write_tum(tdir / "poses_noisy.txt", stamps, noisy_poses(room.T_wc, stamps, nseed))  # SPEC section 7
+            write_json(tdir / "trajectory.json", {"fps": fps, "source": "panosuncg.models.synthetic", "noise_model": noise_model(nseed, 1.0)})
             scenes[scene] = {"seed": seed, "split": split, "trajectories": ["traj_00"]}
             trajs[f"{scene}/traj_00"] = {"frames": frames, "height": height, "width": 2 * height, "camera": "equirect"}
         (root / "splits").mkdir(parents=True, exist_ok=True)
