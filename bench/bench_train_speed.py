@@ -34,7 +34,12 @@ sys.path.insert(0, str(Path(__file__).parent))
 from machine import machine_info  # noqa: E402
 
 from panosuncg.geometry import pose_vec_to_matrix  # noqa: E402
-from panosuncg.models.losses import compute_losses, explainability_loss, photometric_error, smoothness_loss  # noqa: E402
+from panosuncg.models.losses import (  # noqa: E402
+    compute_losses,
+    explainability_loss,
+    photometric_error,
+    smoothness_loss,
+)
 from panosuncg.models.networks import DepthPoseModel, DispNet, PoseNet  # noqa: E402
 from panosuncg.models.options import load_config  # noqa: E402
 from panosuncg.models.trainer import build_model, loss_weights  # noqa: E402
