@@ -197,6 +197,9 @@ def test_noisy_pose_gt_at_a_larger_scale_and_validation_curves(tmp_path):
     f = batch["frames"][0].numpy()
     assert torch.allclose(T[0].double(), torch.from_numpy(np.linalg.inv(chain[f]) @ chain[f[1]]), atol=1e-5)
     assert not torch.allclose(T[0], batch["pose_noisy"][0], atol=1e-4)  # the built file is at scale 1
+    chain1 = noisy_poses(gt, np.arange(len(gt)) / meta["fps"], meta["noise_model"]["seed"], 1.0)
+    pair = torch.from_numpy(np.linalg.inv(chain1[f]) @ chain1[f[1]]).float()
+    assert torch.allclose(batch["pose_noisy"][0], pair, atol=1e-5)  # (target, source) pairs of poses_noisy.txt
     trainer.train(progress=False)
     rows = (tmp_path / "run" / "val_log.csv").read_text().splitlines()
     assert rows[0].split(",") == ["step", "elapsed_s", "loss", "rec", "abs_rel", "rpe_t", "rpe_r"] and len(rows) == 3
