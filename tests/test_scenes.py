@@ -341,8 +341,14 @@ def test_export_ply_obj_and_import_roundtrip(tmp_path, tiny):
     from_obj = import_mesh(tmp_path / "s.obj", up="z")  # OBJ: labels from group names
     assert {o.semantic for o in from_obj.objects} >= {CLASS_ID["wall"], CLASS_ID["floor"], CLASS_ID["bed"]} & {
         o.semantic for o in scene.objects}
-    save_scene(imported, tmp_path / "imp")
-    assert load_scene(tmp_path / "imp").content_hash() == imported.content_hash()
+    from panosuncg.fileio import read_json
+    from panosuncg.scenes.importer import save_imported
+
+    save_imported(imported, tmp_path / "imp")
+    again = load_scene(tmp_path / "imp")
+    assert again.content_hash() == read_json(tmp_path / "imp" / "scene.json")["hashes"]
+    before = {o.name: o.vertices for o in imported.objects}
+    assert len(before) == len(again.objects) and all(np.array_equal(o.vertices, before[o.name]) for o in again.objects)
 
 
 def test_import_rejects_no_floor_and_no_enclosure(tmp_path):
@@ -350,7 +356,7 @@ def test_import_rejects_no_floor_and_no_enclosure(tmp_path):
 
     trimesh.Trimesh(*box((0, 0, 0), (0.1, 4.0, 2.5))).export(tmp_path / "wall.ply")
     with pytest.raises(PanosuncgError, match="no usable floor"):
-        import_mesh(tmp_path / "wall.ply")
+        import_mesh(tmp_path / "wall.ply", up="z")
     trimesh.Trimesh(*box((0, 0, -0.1), (5.0, 5.0, 0.0))).export(tmp_path / "slab.ply")
     with pytest.raises(PanosuncgError, match="no enclosed space"):
         import_mesh(tmp_path / "slab.ply")

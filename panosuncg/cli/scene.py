@@ -74,15 +74,27 @@ def preview(scene_dir: Path, out: Path | None, renders: int, spp: int, width: in
 @command.command("import")
 @click.argument("mesh_file", type=click.Path(dir_okay=False, exists=True, path_type=Path))
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True)
-@click.option("--up", type=click.Choice(["auto", "y", "z"]), default="auto", show_default=True,
-              help="Up axis of the file (auto: y for glTF, z otherwise).")
-@click.option("--scale", type=float, default=1.0, show_default=True, help="Metres per file unit.")
-def import_(mesh_file: Path, out: Path, up: str, scale: float) -> None:
-    """Import a trimesh-loadable mesh (glb/gltf/obj/ply) as a scene."""
-    from panosuncg.scenes import import_mesh, save_scene
+@click.option("--up", type=click.Choice(["auto", "x", "y", "z", "-x", "-y", "-z"]), default="auto", show_default=True,
+              help="Up direction of the file (auto: detected from the geometry, the format's convention when unclear).")
+@click.option("--scale", type=float, default=None, help="Metres per file unit [detected: m, cm or mm from the storey height].")
+@click.option("--floor-height", type=float, default=None,
+              help="Height of the floor to use, metres in the file's frame after --up/--scale [the floor under a ceiling].")
+@click.option("--light-strength", type=float, default=1.0, show_default=True,
+              help="Multiplies the radiance of every light, the file's own and the added panels.")
+@click.option("--sky", type=float, default=0.0, show_default=True,
+              help="Radiance of a constant sky (environment) light for open scenes (atria, windows); 0: none.")
+def import_(mesh_file: Path, out: Path, up: str, scale: float | None, floor_height: float | None,
+            light_strength: float, sky: float) -> None:
+    """Import a mesh file as a self-contained scene folder (any format trimesh reads: glb/gltf/obj/ply/...).
 
-    scene = import_mesh(mesh_file, up=up, scale=scale)
-    save_scene(scene, out)
+    Up axis, units, floor and lights are chosen from the geometry and reported; the options override.
+    """
+    from panosuncg.scenes import import_mesh
+    from panosuncg.scenes.importer import save_imported
+
+    scene = import_mesh(mesh_file, up=up, scale=scale, floor_height=floor_height, light_strength=light_strength,
+                        sky=sky, log=lambda m: click.echo(m, err=True))
+    save_imported(scene, out)
     click.echo(f"{out}: imported {len(scene.objects)} parts, {scene.summary()['triangles']} triangles")
 
 

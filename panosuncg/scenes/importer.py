@@ -1,244 +1,249 @@
-"""Import any trimesh-loadable scene (glb, gltf, obj, ply, ...) as a :class:`Scene`.
+"""Import a user's mesh file (glb, gltf, obj, ply, ...) as a :class:`Scene`, and load it back.
 
-Nodes become SceneObjects. Labels come from node (or geometry) names: our own
-``<class>#<instance>/<part>`` names exactly, otherwise the first class name or synonym
-found in the name ("Chair_02" -> chair), else 0 (unknown). The file is converted to
-the z-up world (glTF files are y up), scaled to metres, and shifted so that its floor,
-the lowest large upward-facing surface, lies at z = 0. It must enclose space: most
-of the floor needs a ceiling above it. Without emissive materials, ceiling lights
-are added so that the scene can be rendered.
+Pipeline (each choice is reported through ``log`` and recorded in scene.json ``import``):
+
+1. read the file's parts (:mod:`panosuncg.scenes.meshfile`: OBJ as distributed, MTL
+   ``Ke`` and glTF emission, alpha cut-outs, non-finite vertices reported);
+2. up axis (:mod:`panosuncg.scenes.orient`, or ``up``) and units from the storey height
+   (or ``scale``); the file is rotated to the z-up world and scaled to metres;
+3. floor: of the large horizontal levels, the one with the most area under a ceiling
+   1.8-10 m above it (or ``floor_height``); it is moved to z = 0;
+4. rooms: connected parts of that floor under a ceiling, rasterised on a 5 cm grid;
+5. lights: the file's emitters; ceiling panels only in rooms with none, their radiance
+   set from the room's size and albedo so that small and large rooms expose alike.
+
+Labels come from node (or geometry) names: our own ``<class>#<instance>/<part>`` names
+exactly, otherwise the first whole word (camelCase and snake_case split) naming a
+class or synonym, else 0 (unknown).
+
+An imported scene folder is self-contained: :func:`load_imported` reads its own
+``scene.glb`` (checked against the sha256 recorded at import); the source file is kept
+only as provenance (name, sha256).
 """
 
 from __future__ import annotations
 
 import os
 import re
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from panosuncg.errors import PanosuncgError
-from panosuncg.fileio import sha256_file
+from panosuncg.fileio import read_json, sha256_file, srgb8_to_linear, write_json
 from panosuncg.scenes.classes import CLASS_ID, CLASS_NAME, CLASSES
-from panosuncg.scenes.geom import quad, world_uv
+from panosuncg.scenes.geom import quad
 from panosuncg.scenes.materials import Material
+from panosuncg.scenes.meshfile import Part, read_parts
 from panosuncg.scenes.model import Room, SceneObject
+from panosuncg.scenes.orient import (
+    UNITS,
+    UP_CHOICES,
+    Y_UP_FORMATS,
+    detect_unit,
+    detect_up,
+    face_stats,
+    rotation,
+)
 
 if TYPE_CHECKING:
     from panosuncg.scenes.scene import Scene
 
 IMPORT_GENERATOR = "panosuncg.scenes.import"
-IMPORT_VERSION = "1"
+IMPORT_VERSION = "2"
 OWN_NAME = re.compile(r"^([a-z_]+)#(\d+)/")
+# Synonyms tried after the class names; a class name anywhere in a node name wins over these.
 SYNONYMS = {"couch": "sofa", "armchair": "chair", "stool": "chair", "bookcase": "bookshelf", "shelf": "bookshelf",
-            "television": "tv", "fridge": "refrigerator", "closet": "wardrobe", "dresser": "cabinet",
-            "cupboard": "cabinet", "drawer": "cabinet", "screen": "monitor", "carpet": "rug", "mat": "rug",
-            "painting": "picture", "frame": "picture", "poster": "picture", "flower": "plant", "tree": "plant",
-            "crate": "box", "carton": "box", "basin": "sink", "tub": "bathtub", "bath": "bathtub",
-            "worktop": "counter", "kitchen": "counter", "curtain": "window", "glass": "window",
-            "ceil": "ceiling", "ground": "floor"}
-FLOOR_MIN_AREA = 1.0      # m^2 of upward faces at one level
+            "shelves": "bookshelf", "television": "tv", "fridge": "refrigerator", "closet": "wardrobe",
+            "dresser": "cabinet", "cupboard": "cabinet", "drawer": "cabinet", "screen": "monitor", "carpet": "rug",
+            "mat": "rug", "painting": "picture", "frame": "picture", "poster": "picture", "flower": "plant",
+            "tree": "plant", "foliage": "plant", "crate": "box", "carton": "box", "basin": "sink", "tub": "bathtub",
+            "bath": "bathtub", "worktop": "counter", "kitchen": "counter", "curtain": "window", "glass": "window",
+            "ceil": "ceiling", "ground": "floor", "walls": "wall", "lamp": "lamp", "light": "light"}
+FLOOR_MIN_AREA = 1.0      # m^2 of horizontal faces at one level
 ENCLOSED_FRACTION = 0.5   # of floor samples that must see a ceiling above
-LIGHT_RADIANCE = 30.0
+CEILING_RANGE = (1.8, 10.0)
+CELL = 0.05               # room raster, metres
+# Lights are set so that the light leaving the surfaces, rho * B with the radiosity of a closed
+# diffuse room B = pi L A_panel / (A_surfaces (1 - rho)), is that of a well exposed room.
+TARGET_REFLECTED = 0.8
+PANEL = 0.6
+MAX_TRIANGLES = 20_000_000
+SKY_RADIANCE = (0.9, 1.0, 1.15)
+
+
+def _words(name: str) -> list[str]:
+    """Lower-case words of a node name: camelCase, snake_case, digits and punctuation split."""
+    s = re.sub(r"([a-z])([A-Z])", r"\1 \2", name)
+    s = re.sub(r"([A-Z]+)([A-Z][a-z])", r"\1 \2", s)
+    return [w for w in re.split(r"[^a-z]+", s.lower()) if w]
 
 
 def label_from_name(name: str) -> tuple[int, int | None]:
-    """(semantic id, instance id or None) for a node name."""
+    """(semantic id, instance id or None) for a node name (see the module docstring)."""
     m = OWN_NAME.match(name)
     if m and m.group(1) in CLASS_ID:
         return CLASS_ID[m.group(1)], int(m.group(2))
-    low = name.lower()
-    words = sorted([(n, n) for _, n in CLASSES[1:]] + list(SYNONYMS.items()), key=lambda kv: -len(kv[0]))
-    for word, cls in words:
-        if re.search(rf"(^|[^a-z]){re.escape(word)}", low):
-            return CLASS_ID[cls], None
+    words = _words(name)
+    classes = {n for _, n in CLASSES[1:]}
+    for table in (classes, SYNONYMS):
+        for w in words:
+            for cand in (w, w[:-1] if w.endswith("s") else None, w[:-2] if w.endswith("es") else None):
+                if cand and cand in table:
+                    return CLASS_ID[cand if table is classes else SYNONYMS[cand]], None
     return 0, None
 
 
-def _material(geom, name: str) -> Material:
-    """A Material from a trimesh visual: its texture (if any) or its main colour."""
-    vis = geom.visual
-    color, tex = (0.7, 0.7, 0.7), None
-    mat = getattr(vis, "material", None)
-    if mat is not None:
-        img = getattr(mat, "baseColorTexture", None) or getattr(mat, "image", None)
-        if img is not None and getattr(vis, "uv", None) is not None:
-            img = img.convert("RGB")
-            if max(img.size) > 512:
-                img = img.resize((min(512, img.size[0]), min(512, img.size[1])))
-            tex = np.asarray(img, dtype=np.uint8)
-        c = getattr(mat, "baseColorFactor", None)
-        if c is None:
-            c = getattr(mat, "main_color", None)
-        if c is not None:
-            c = np.asarray(c, dtype=np.float64)[:3]
-            color = tuple(float(x) for x in (c / 255.0 if c.max() > 1.0 else c))
-    elif getattr(vis, "kind", None) in ("face", "vertex"):
-        color = tuple(float(x) for x in np.asarray(vis.main_color, dtype=np.float64)[:3] / 255.0)
-    return Material(name, "diffuse", color, tex, 0.5, 1.0)
+def _say(log: Callable[[str], None] | None, msg: str, notes: list[str]) -> None:
+    notes.append(msg)
+    if log is not None:
+        log(msg)
 
 
-def _emission(geom, extras: dict) -> tuple[float, float, float] | None:
-    """Radiance from our own glTF extras, else from an emissive material (scaled to a ceiling light)."""
-    e = extras.get("emission")
-    if isinstance(e, list) and len(e) == 3:
-        return tuple(float(c) for c in e)
-    f = getattr(getattr(geom.visual, "material", None), "emissiveFactor", None)
-    if f is not None and np.max(f) > 0.05:
-        return tuple(float(c) * LIGHT_RADIANCE for c in np.asarray(f, dtype=np.float64)[:3])
-    return None
-
-
-def _to_world(v: np.ndarray, up: str, scale: float) -> np.ndarray:
-    if up == "y":  # glTF (x, y, z) = world (x, z, -y)
-        v = np.column_stack([v[:, 0], -v[:, 2], v[:, 1]])
-    return v * scale
-
-
-def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float = 1.0) -> Scene:
+def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None = None,
+                floor_height: float | None = None, light_strength: float = 1.0, sky: float = 0.0,
+                exposure: str = "auto", log: Callable[[str], None] | None = None) -> Scene:
     """Load a mesh file as a Scene usable by trajectories and rendering.
 
     Args:
         path: any format trimesh loads (glb/gltf/obj/ply/...).
-        up: "y", "z", or "auto" (y for glb/gltf, z otherwise).
-        scale: metres per file unit.
+        up: "auto" (detected) or the file's up direction "x", "y", "z", "-x", "-y", "-z".
+        scale: metres per file unit; None detects mm/cm/m from the storey height.
+        floor_height: height of the floor in the file's frame (after ``up`` and ``scale``,
+            metres) instead of choosing it.
+        light_strength: multiplies every emitter's radiance, the file's and the added ones.
+        sky: radiance of a constant environment light (0: none), for open scenes.
+        exposure: "auto" scales the file's lights (all by one factor) to the brightness of a
+            procedural room; "file" keeps their radiance as given (MTL Ke, glTF emission).
+        log: receives one line per choice made and per stage (progress).
     Raises:
-        PanosuncgError: unreadable file, no usable floor, or no enclosed space.
+        PanosuncgError: unreadable file, implausible axis or units, no usable floor,
+            or no enclosed space; the message names the file and what to change.
     """
-    import trimesh
-
     from panosuncg.scenes.scene import Scene
 
     path = Path(path)
     if not path.is_file():
         raise PanosuncgError("file not found", path)
-    if up not in ("auto", "y", "z"):
-        raise PanosuncgError(f"up must be 'auto', 'y' or 'z', got {up!r}")
-    if not scale > 0:
+    if up not in UP_CHOICES:
+        raise PanosuncgError(f"up must be one of {', '.join(UP_CHOICES)}, got {up!r}")
+    if scale is not None and not scale > 0:
         raise PanosuncgError(f"scale must be positive, got {scale}")
-    axis = ("y" if path.suffix.lower() in (".glb", ".gltf") else "z") if up == "auto" else up
-    try:
-        kwargs = {"split_objects": True} if path.suffix.lower() == ".obj" else {}
-        loaded = trimesh.load(str(path), force="scene", **kwargs)
-    except Exception as exc:  # noqa: BLE001 - trimesh raises many types
-        raise PanosuncgError(f"cannot load mesh ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})", path) from None
-    objects: list[SceneObject] = []
-    materials: list[Material] = []
-    mat_index: dict[int, int] = {}
-    used = {inst for n in loaded.graph.nodes_geometry if (inst := label_from_name(n)[1]) is not None}
-    used |= {g.metadata["instance"] for g in loaded.geometry.values()
-             if isinstance(getattr(g, "metadata", {}).get("instance"), int)}
-    next_inst = max(used, default=0) + 1
-    for node in loaded.graph.nodes_geometry:
-        T, gname = loaded.graph[node]
-        geom = loaded.geometry[gname]
-        if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
+    if exposure not in ("auto", "file"):
+        raise PanosuncgError(f"exposure must be 'auto' or 'file', got {exposure!r}")
+    if not light_strength > 0 or not sky >= 0:
+        raise PanosuncgError("light strength must be positive and sky radiance non-negative")
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    parts = read_parts(path, lambda m: _say(log, f"warning: {m}", notes))
+    n_tri = sum(len(p.faces) for p in parts)
+    if n_tri > MAX_TRIANGLES:
+        raise PanosuncgError(f"{n_tri:,} triangles exceed the import limit of {MAX_TRIANGLES:,}; "
+                             "decimate the mesh first (e.g. Blender's Decimate modifier)", path)
+    _say(log, f"read {n_tri:,} triangles in {len(parts)} parts ({time.perf_counter() - t0:.1f} s)", notes)
+
+    # -- up axis and units, from the geometry in the file's frame
+    stats = [face_stats(p.vertices, p.faces) for p in parts]
+    cent, normal, area = (np.concatenate(x) for x in zip(*stats, strict=True))
+    prior = "y" if path.suffix.lower() in Y_UP_FORMATS else "z"
+    rep = detect_up(cent, normal, area, prior)
+    if up == "auto":
+        chosen = rep.up
+        why = "ambiguous, kept the format's convention" if rep.ambiguous else rep.describe()
+        _say(log, f"up axis: {chosen} (detected; {why}; --up overrides)", notes)
+    else:
+        chosen = up
+        ax = up[-1]  # a different axis, or the same one upside down (furniture tops nearer the "ceiling")
+        if (ax != rep.up[-1] and not rep.ambiguous) or (up != rep.up and rep.content_at[ax] not in (0.5,)
+                                                         and abs(rep.content_at[ax] - 0.5) > 0.15):
+            _say(log, f"warning: --up {up} looks implausible: {rep.describe()}; the geometry suggests "
+                      f"--up {rep.up} (or --up auto)", notes)
+        _say(log, f"up axis: {chosen} (given)", notes)
+    storey = rep.storey[chosen[-1]]
+    if scale is not None:
+        uname, trials = "given", [(scale, "given")]
+    else:
+        unit = detect_unit(storey)
+        trials = [unit] if unit else []
+        trials += [(s_, n_) for s_, n_, *_ in UNITS if (s_, n_) not in trials]
+    # -- units and floor: the detected unit first; another one if no floor is enclosed with it
+    cent0, normal = cent, normal @ rotation(chosen).T
+    mesh = _trimesh(parts)
+    v0 = mesh.vertices @ rotation(chosen).T
+    first_error = None
+    k = 0
+    for k, (scale, uname) in enumerate(trials):  # noqa: B007 - k is used after the loop
+        mesh.vertices = v0 * scale
+        cent, a_ = cent0 @ rotation(chosen).T * scale, area * scale * scale
+        try:
+            z0, floor_msg = _choose_floor(mesh, cent, normal, a_, floor_height, path, chosen)
+        except PanosuncgError as exc:
+            first_error = first_error or exc
+            if uname == "given" or floor_height is not None:
+                raise
             continue
-        extras = geom.metadata or {}
-        if isinstance(extras.get("semantic"), int) and extras["semantic"] in CLASS_NAME:
-            sem, inst = extras["semantic"], extras.get("instance")
-        else:
-            sem, inst = label_from_name(node)
-            if sem == 0:
-                sem, inst2 = label_from_name(gname)
-                inst = inst if inst is not None else inst2
-        if inst is None:
-            inst, next_inst = next_inst, next_inst + 1
-        key = id(getattr(geom.visual, "material", None)) or id(geom)
-        if key not in mat_index:
-            mat_index[key] = len(materials)
-            materials.append(_material(geom, f"m{len(materials):03d}"))
-        mat = materials[mat_index[key]]
-        v = _to_world(trimesh.transform_points(geom.vertices, T), axis, scale)
-        f = np.asarray(geom.faces, dtype=np.int64)
-        if mat.texture is not None:
-            uv = np.asarray(geom.visual.uv, dtype=np.float64).copy()
-            uv[:, 1] = 1.0 - uv[:, 1]  # trimesh's v is up, ours (image rows) down
-            obj = SceneObject(node, sem, int(inst), v.astype(np.float32), f.astype(np.int32), uv.astype(np.float32),
-                              mat_index[key])
-        else:
-            vv, ff, uv = world_uv(v, f, 1.0)
-            obj = SceneObject(node, sem, int(inst), vv, ff, uv, mat_index[key])
-        obj.emission = _emission(geom, extras)
-        objects.append(obj)
-    if not objects:
-        raise PanosuncgError("no triangle meshes in file", path)
-    z0 = _floor_level(objects, path)
-    for o in objects:
-        o.vertices = (o.vertices - np.array([0, 0, z0], dtype=np.float32)).astype(np.float32)
-    scene = Scene({}, objects, materials)
-    rooms = _rooms_and_check(scene, path)
-    scene.rooms = rooms
-    if not any(o.emission is not None for o in objects):
-        _add_lights(scene)
-    scene.meta = {"generator": IMPORT_GENERATOR, "version": IMPORT_VERSION, "source": str(path.resolve()),
-                  "sha256": sha256_file(path), "params": {"up": up, "scale": scale}}
+        break
+    else:
+        raise first_error
+    area = a_
+    if uname == "given":
+        _say(log, f"units: {scale:g} m per file unit (given)", notes)
+    elif k == 0:
+        _say(log, f"units: {uname} (storey height {storey:.4g} file units = {storey * scale:.2f} m; "
+                  "--scale overrides)", notes)
+    else:
+        _say(log, f"warning: storey height {storey:.4g} file units suggested another unit, but only with {uname} "
+                  f"is a floor enclosed; using {uname} (--scale overrides)", notes)
+    _say(log, floor_msg, notes)
+    shift = np.array([0.0, 0.0, z0])
+    mesh.vertices = mesh.vertices - shift
+    for p, (lo, hi) in zip(parts, _spans(parts), strict=True):
+        p.vertices = mesh.vertices[lo:hi]
+    cent = cent - shift
+
+    scene = Scene({}, *_objects(parts))
+    t1 = time.perf_counter()
+    scene.rooms = _rooms(mesh, cent, normal, area, path, z0)
+    _say(log, f"rooms: {len(scene.rooms)} ({', '.join(f'{r.area:.1f} m2, ceiling {r.ceiling_height:.2f} m' for r in scene.rooms)}; "
+              f"{time.perf_counter() - t1:.1f} s)", notes)
+    if exposure == "auto":
+        gain = _expose(scene)
+        if gain is not None:
+            _say(log, f"exposure: the file's lights scaled by {gain:.3g} to a room's usual brightness "
+                      "(--exposure file keeps them)", notes)
+    for o in scene.objects:
+        if o.emission is not None:
+            o.emission = tuple(c * light_strength for c in o.emission)
+    added = _add_lights(scene, light_strength)
+    own = sum(o.emission is not None for o in scene.objects) - added
+    _say(log, f"lights: {own} emitting parts from the file, {added} panels added"
+              + (f", sky radiance {sky:g}" if sky else ""), notes)
+    scene.meta = {"generator": IMPORT_GENERATOR, "version": IMPORT_VERSION,
+                  "source": {"name": path.name, "path": str(path.resolve()), "sha256": sha256_file(path)},
+                  "params": {"up": up, "scale": None if uname != "given" else scale, "floor_height": floor_height,
+                             "light_strength": light_strength, "sky": sky, "exposure": exposure},
+                  "import": {"up": chosen, "scale": scale, "unit": uname, "floor_height": z0, "notes": notes}}
+    if sky:
+        scene.meta["environment"] = [float(c) * sky for c in SKY_RADIANCE]
     return scene
 
 
-def _up_faces(objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarray]:
-    """Centroids [K, 3] and areas [K] of upward-facing triangles."""
-    cents, areas = [], []
-    for o in objects:
-        tri = o.vertices[o.faces].astype(np.float64)
-        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        a = np.linalg.norm(n, axis=1)
-        up = (n[:, 2] > 0.9 * a) & (a > 0)
-        cents.append(tri[up].mean(1))
-        areas.append(a[up] / 2)
-    return np.concatenate(cents), np.concatenate(areas)
+def _spans(parts: list[Part]) -> list[tuple[int, int]]:
+    """(start, end) of each part's vertices in :func:`_trimesh`'s vertex array."""
+    ends = np.cumsum([len(p.vertices) for p in parts])
+    return [(int(e - len(p.vertices)), int(e)) for p, e in zip(parts, ends, strict=True)]
 
 
-def _floor_level(objects, path) -> float:
-    c, a = _up_faces(objects)
-    if len(a):
-        bins = np.round(c[:, 2] / 0.02).astype(np.int64)
-        levels, inv = np.unique(bins, return_inverse=True)
-        area = np.bincount(inv, weights=a)
-        ok = np.nonzero(area >= FLOOR_MIN_AREA)[0]
-        if len(ok):
-            return float(levels[ok[0]] * 0.02)
-    raise PanosuncgError(f"no usable floor: no upward-facing surface of at least {FLOOR_MIN_AREA} m^2 at one height", path)
+def _trimesh(parts: list[Part]):
+    import trimesh
 
-
-def _rooms_and_check(scene, path) -> list[Room]:
-    """Floor regions with a ceiling above them, as Rooms; raises if no space is enclosed."""
-    import shapely
-    from shapely.geometry import Polygon
-
-    mesh = scene.mesh(include_emitters=True)
-    c, a = _up_faces(scene.objects)
-    on_floor = np.abs(c[:, 2]) < 0.03
-    tris = []
-    for o in scene.objects:
-        t = o.vertices[o.faces].astype(np.float64)
-        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
-        sel = (n[:, 2] > 0.9 * np.linalg.norm(n, axis=1)) & (np.abs(t[:, :, 2].mean(1)) < 0.03)
-        tris += [Polygon(x[:, :2]) for x in t[sel] if Polygon(x[:, :2]).area > 1e-9]
-    floor = shapely.unary_union(tris).buffer(0.01).buffer(-0.01)
-    rng = np.random.Generator(np.random.PCG64(0))
-    x0, y0, x1, y1 = floor.bounds
-    pts = np.column_stack([rng.uniform(x0, x1, 4000), rng.uniform(y0, y1, 4000)])
-    pts = pts[shapely.contains_xy(floor, pts[:, 0], pts[:, 1])][:400]
-    if len(pts) == 0 or not on_floor.any():
-        raise PanosuncgError("no usable floor", path)
-    origins = np.column_stack([pts, np.full(len(pts), 0.05)])
-    hit = _ray_hits(mesh, origins, np.tile([0.0, 0.0, 1.0], (len(pts), 1)))
-    covered = (hit > 1.8) & (hit < 10.0)
-    if covered.mean() < ENCLOSED_FRACTION:
-        raise PanosuncgError(f"no enclosed space: only {100 * covered.mean():.0f}% of the floor has a ceiling "
-                             "1.8-10 m above it", path)
-    rooms = []
-    for k, poly in enumerate(sorted(getattr(floor, "geoms", [floor]), key=lambda p: -p.area)):
-        if poly.area < 2.0:
-            continue
-        inside = shapely.contains_xy(poly, pts[:, 0], pts[:, 1]) & covered
-        height = float(np.median(hit[inside])) if inside.any() else float(np.median(hit[covered]))
-        centre = shapely.ops.polylabel(poly, tolerance=0.05)
-        ext = [tuple(map(float, q)) for q in poly.exterior.coords[:-1]]
-        rooms.append(Room(k, "imported", ext, ext, round(height + 0.05, 3), (centre.x, centre.y), float(poly.area)))
-    return rooms
+    offs = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+    v = np.concatenate([p.vertices for p in parts])
+    f = np.concatenate([p.faces + k for p, k in zip(parts, offs, strict=True)])
+    return trimesh.Trimesh(v, f, process=False, validate=False)
 
 
 def _ray_hits(mesh, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
@@ -250,20 +255,234 @@ def _ray_hits(mesh, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
     return d
 
 
-def _add_lights(scene) -> None:
-    """Square ceiling panels (0.6 m) every ~3 m over each room."""
+def _sample_points(mesh, area, sel, k, rng) -> np.ndarray:
+    """``k`` random points [k, 3] on the faces ``sel`` of ``mesh``, uniform by area."""
+    idx = np.nonzero(sel)[0]
+    f = rng.choice(idx, size=k, replace=True, p=area[idx] / area[idx].sum())
+    t = mesh.vertices[mesh.faces[f]]
+    w = rng.random((k, 2))
+    flip = w.sum(1) > 1
+    w[flip] = 1 - w[flip]
+    return t[:, 0] + w[:, :1] * (t[:, 1] - t[:, 0]) + w[:, 1:] * (t[:, 2] - t[:, 0])
+
+
+def _coverage(mesh, pts: np.ndarray) -> np.ndarray:
+    """Distance from each floor point (5 cm above it) up to the first geometry facing down at it.
+
+    A point under a wall or inside furniture sees the top of that solid from inside (facing
+    up): inf. Where the file's normals are unreliable (few hits face the ray), any hit counts.
+    """
+    o = pts + np.array([0.0, 0.0, 0.05])
+    locs, idx, tri = mesh.ray.intersects_location(o, np.tile([0.0, 0.0, 1.0], (len(o), 1)), multiple_hits=False)
+    d = np.full(len(o), np.inf)
+    if len(idx):
+        facing = mesh.face_normals[tri][:, 2] < 0
+        keep = facing if facing.mean() >= 0.3 else np.ones(len(idx), bool)
+        d[idx[keep]] = np.linalg.norm(locs[keep] - o[idx[keep]], axis=1) + 0.05
+    return d
+
+
+def _choose_floor(mesh, cent, normal, area, floor_height, path, up) -> tuple[float, str]:
+    """(height (world z, metres, before the shift) of the floor, a line saying why); see the module docstring."""
+    horiz = np.abs(normal[:, 2]) > 0.9
+    rng = np.random.Generator(np.random.PCG64(0))
+    if floor_height is not None:
+        z0 = float(floor_height)
+        sel = horiz & (np.abs(cent[:, 2] - z0) < 0.03)
+        if area[sel].sum() < FLOOR_MIN_AREA:
+            raise PanosuncgError(f"--floor-height {z0:g}: only {area[sel].sum():.2f} m2 of horizontal faces at "
+                                 f"that height (need {FLOOR_MIN_AREA} m2)", path)
+        return z0, f"floor: z = {z0:.3f} m in the file's frame (given)"
+    bins = np.round(cent[horiz, 2] / 0.02).astype(np.int64)
+    if len(bins) == 0:
+        raise PanosuncgError(f"no usable floor: no horizontal faces with up axis {up} (try another --up)", path)
+    levels, inv = np.unique(bins, return_inverse=True)
+    acc = np.bincount(inv, weights=area[horiz])
+    cand = [i for i in np.argsort(-acc, kind="stable")[:8] if acc[i] >= FLOOR_MIN_AREA]
+    if not cand:
+        raise PanosuncgError(f"no usable floor: no horizontal surface of at least {FLOOR_MIN_AREA} m2 at one height "
+                             f"with up axis {up} (largest {acc.max():.2f} m2; check --up and --scale)", path)
+    best, tried = None, []
+    for i in cand:
+        z = levels[i] * 0.02
+        pts = _sample_points(mesh, area, horiz & (np.abs(cent[:, 2] - z) < 0.03), 300, rng)
+        h = _coverage(mesh, pts)
+        frac = float(((h > CEILING_RANGE[0]) & (h < CEILING_RANGE[1])).mean())
+        tried.append((z, acc[i], frac))
+        if frac >= ENCLOSED_FRACTION and (best is None or acc[i] * frac > best[1] * best[2]):
+            best = (z, acc[i], frac)
+    if best is None:
+        z, a, frac = max(tried, key=lambda t: t[1] * t[2])
+        raise PanosuncgError(f"no enclosed space: of the floor candidates, the best (z = {z:.2f} m, {a:.1f} m2) has a "
+                             f"ceiling {CEILING_RANGE[0]}-{CEILING_RANGE[1]:g} m above only {100 * frac:.0f}% of it "
+                             f"(need {100 * ENCLOSED_FRACTION:.0f}%); with up axis {up}; give --floor-height, "
+                             "--up or --scale", path)
+    z, a, frac = best
+    others = ", ".join(f"z = {t[0]:.2f} m ({t[1]:.1f} m2, {100 * t[2]:.0f}% covered)" for t in tried if t[0] != z)
+    return float(z), (f"floor: z = {z:.3f} m in the file's frame, {a:.1f} m2, {100 * frac:.0f}% under a ceiling"
+                      + (f"; other levels: {others}" if others else "") + " (--floor-height overrides)")
+
+
+def _objects(parts: list[Part]) -> tuple[list[SceneObject], list[Material]]:
+    """SceneObjects and their Materials; labels from extras or names, new instances numbered after the given."""
+    objects: list[SceneObject] = []
+    materials: list[Material] = []
+    mat_index: dict[int, int] = {}
+    used = {inst for p in parts if (inst := label_from_name(p.name)[1]) is not None}
+    used |= {p.extras["instance"] for p in parts if isinstance(p.extras.get("instance"), int)}
+    next_inst = max(used, default=0) + 1
+    for p in parts:
+        if isinstance(p.extras.get("semantic"), int) and p.extras["semantic"] in CLASS_NAME:
+            sem, inst = p.extras["semantic"], p.extras.get("instance")
+        else:
+            sem, inst = label_from_name(p.name)
+            if sem == 0:
+                sem, inst2 = label_from_name(p.geom)
+                inst = inst if inst is not None else inst2
+        if inst is None:
+            inst, next_inst = next_inst, next_inst + 1
+        if p.material_key not in mat_index:
+            mat_index[p.material_key] = len(materials)
+            materials.append(Material(f"m{len(materials):03d}", "diffuse", p.color, p.texture, 0.5, 1.0))
+        uv = p.uv if p.uv is not None else np.zeros((len(p.vertices), 2))
+        emission = p.extras.get("emission")
+        if isinstance(emission, list) and len(emission) == 3:  # our own glTF: already absolute
+            emission = tuple(float(c) for c in emission)
+        elif p.emission is not None:
+            emission = tuple(float(c) for c in p.emission)
+        else:
+            emission = None
+        objects.append(SceneObject(p.name, int(sem), int(inst), p.vertices.astype(np.float32),
+                                   p.faces.astype(np.int32), uv.astype(np.float32), mat_index[p.material_key],
+                                   emission))
+    return objects, materials
+
+
+def _rooms(mesh, cent, normal, area, path, z0: float) -> list[Room]:
+    """Connected parts of the floor (z = 0) that have a ceiling above them, as Rooms."""
     import shapely
+    from scipy import ndimage
+    from shapely.geometry import Polygon
+    from skimage.measure import find_contours
 
-    mat = len(scene.materials)
-    scene.materials.append(Material("light", "diffuse", (0.9, 0.9, 0.9), None, 0.5, 1.0))
-    inst = max(o.instance for o in scene.objects) + 1
+    on = (np.abs(normal[:, 2]) > 0.9) & (np.abs(cent[:, 2]) < 0.03)
+    tri = mesh.vertices[mesh.faces[on]][:, :, :2]
+    # rasterise the floor triangles: barycentric samples, about four per cell
+    n = np.clip(np.ceil(area[on] / CELL**2 * 4).astype(np.int64), 3, 10_000)
+    rng = np.random.Generator(np.random.PCG64(1))
+    w = rng.random((int(n.sum()), 2))
+    flip = w.sum(1) > 1
+    w[flip] = 1 - w[flip]
+    t = np.repeat(tri, n, axis=0)
+    pts = np.concatenate([t[:, 0] + w[:, :1] * (t[:, 1] - t[:, 0]) + w[:, 1:] * (t[:, 2] - t[:, 0]),
+                          tri.reshape(-1, 2)])
+    lo = pts.min(0) - 2 * CELL
+    ij = np.floor((pts - lo) / CELL).astype(np.int64)
+    shape = tuple(ij.max(0) + 3)
+    grid = np.zeros(shape, bool)
+    grid[ij[:, 0], ij[:, 1]] = True
+    sq = np.ones((3, 3), bool)
+    grid = ndimage.binary_closing(grid, sq, iterations=2) & ndimage.binary_dilation(grid, sq, iterations=2)
+    grid = ndimage.binary_opening(grid, sq, iterations=2)
+    cells = np.argwhere(grid)
+    xy = lo + (cells + 0.5) * CELL
+    keep = rng.permutation(len(xy))[:20000]
+    h = np.full(len(xy), np.nan)
+    h[keep] = _coverage(mesh, np.column_stack([xy[keep], np.zeros(len(keep))]))
+    covered = np.zeros(shape, bool)
+    ok = (h > CEILING_RANGE[0]) & (h < CEILING_RANGE[1])
+    covered[cells[ok, 0], cells[ok, 1]] = True
+    if len(keep) < len(xy):  # fill the cells between the sampled ones
+        covered = ndimage.binary_closing(covered, iterations=3) & grid
+    labels, count = ndimage.label(covered)
+    rooms = []
+    for k in range(1, count + 1):
+        mask = labels == k
+        if mask.sum() * CELL**2 < 2.0:
+            continue
+        contour = max(find_contours(np.pad(mask, 1).astype(float), 0.5), key=len)
+        poly = Polygon(lo + (contour - 1 + 0.5) * CELL).buffer(0).simplify(CELL)
+        if poly.geom_type != "Polygon":
+            poly = max(getattr(poly, "geoms", [poly]), key=lambda g: g.area)
+        if poly.area < 2.0:
+            continue
+        poly = shapely.geometry.polygon.orient(poly)
+        inside = ok & mask[cells[:, 0], cells[:, 1]]
+        height = float(np.median(h[inside])) if inside.any() else float(np.median(h[ok]))
+        c = shapely.ops.polylabel(poly, tolerance=0.05)
+        ext = [(round(float(x), 4), round(float(y), 4)) for x, y in poly.exterior.coords[:-1]]
+        rooms.append(Room(len(rooms), "imported", ext, ext, round(height, 3), (float(c.x), float(c.y)),
+                          round(float(poly.area), 3)))
+    if not rooms:
+        raise PanosuncgError(f"no enclosed space: no part of the floor at z = {z0:.2f} m (file's frame) of at least "
+                             f"2 m2 has a ceiling {CEILING_RANGE[0]}-{CEILING_RANGE[1]:g} m above it", path)
+    rooms.sort(key=lambda r: -r.area)
+    for i, r in enumerate(rooms):
+        r.index = i
+    return rooms
+
+
+def _albedo(scene) -> float:
+    """Area-weighted mean linear albedo of the non-emitting surfaces, clipped to [0.1, 0.8]."""
+    num = den = 0.0
+    for o in scene.objects:
+        if o.emission is not None:
+            continue
+        a = _area(o)
+        m = scene.materials[o.material]
+        rgb = m.texture[..., :3].reshape(-1, 3).mean(0) / 255 if m.texture is not None else np.asarray(m.color)
+        rho = float(srgb8_to_linear(np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8)).mean())
+        num, den = num + a * rho, den + a
+    return float(np.clip(num / den if den else 0.5, 0.1, 0.8))
+
+
+def _area(o: SceneObject) -> float:
+    t = o.vertices[o.faces].astype(np.float64)
+    return float(np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum() / 2)
+
+
+def _room_loss(scene, r: Room, rho: float) -> float:
+    """Emitted power per unit of the light the room's surfaces reflect: A_surfaces (1 - rho) / rho."""
+    from shapely.geometry import Polygon
+
+    return (2 * r.area + Polygon(r.polygon).exterior.length * r.ceiling_height) * (1 - rho) / rho
+
+
+def _expose(scene) -> float | None:
+    """Scale the file's emitters, all by one factor, so the rooms reach :data:`TARGET_REFLECTED`."""
+    emitters = [o for o in scene.objects if o.emission is not None]
+    if not emitters:
+        return None
+    power = sum(np.pi * float(np.mean(o.emission)) * _area(o) for o in emitters)
+    if power <= 0:
+        return None
+    rho = _albedo(scene)
+    gain = float(np.clip(TARGET_REFLECTED * sum(_room_loss(scene, r, rho) for r in scene.rooms) / power, 1e-3, 1e3))
+    for o in emitters:
+        o.emission = tuple(float(c) * gain for c in o.emission)
+    return gain
+
+
+def _add_lights(scene, light_strength: float) -> int:
+    """Square ceiling panels (0.6 m, ~3 m apart) in rooms with no emitter of their own; returns how many."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    emit = [o.vertices.astype(np.float64) for o in scene.objects if o.emission is not None]
+    emit_xyz = np.concatenate(emit) if emit else np.zeros((0, 3))
     mesh = scene.mesh()
+    rho = _albedo(scene)
+    mat = None
+    inst = max(o.instance for o in scene.objects) + 1
+    added = 0
     for r in scene.rooms:
-        from shapely.geometry import Polygon
-
-        poly = Polygon(r.polygon).buffer(-0.5)
+        room = Polygon(r.polygon)
+        near = shapely.contains_xy(room.buffer(0.05), emit_xyz[:, 0], emit_xyz[:, 1]) if len(emit_xyz) else []
+        if np.any(near):
+            continue
+        poly = room.buffer(-0.5)
         if poly.is_empty:
-            poly = Polygon(r.polygon)
+            poly = room
         x0, y0, x1, y1 = poly.bounds
         gx, gy = np.meshgrid(np.arange(x0 + 1.5, x1, 3.0) if x1 - x0 > 3 else [(x0 + x1) / 2],
                              np.arange(y0 + 1.5, y1, 3.0) if y1 - y0 > 3 else [(y0 + y1) / 2])
@@ -271,24 +490,58 @@ def _add_lights(scene) -> None:
         pts = pts[shapely.contains_xy(poly, pts[:, 0], pts[:, 1])]
         if len(pts) == 0:
             pts = np.array([r.centre])
-        up = _ray_hits(mesh, np.column_stack([pts, np.full(len(pts), 1.0)]), np.tile([0.0, 0.0, 1.0], (len(pts), 1)))
-        for (x, y), h in zip(pts, up, strict=True):
-            if not np.isfinite(h):
-                continue
-            z = 1.0 + h - 0.02
-            v, f = quad((x - 0.3, y - 0.3, z), (0.0, 0.6, 0.0), (0.6, 0.0, 0.0))
-            vv, ff, uv = world_uv(v, f, 1.0)
-            scene.objects.append(SceneObject(f"light#{inst}/panel", CLASS_ID["light"], inst, vv, ff, uv, mat,
-                                             (LIGHT_RADIANCE,) * 3))
+        h = _ray_hits(mesh, np.column_stack([pts, np.full(len(pts), 1.0)]), np.tile([0.0, 0.0, 1.0], (len(pts), 1)))
+        pts, h = pts[np.isfinite(h)], h[np.isfinite(h)]
+        if len(pts) == 0:
+            continue
+        radiance = TARGET_REFLECTED * _room_loss(scene, r, rho) / (np.pi * len(pts) * PANEL**2) * light_strength
+        if mat is None:
+            mat = len(scene.materials)
+            scene.materials.append(Material("light", "diffuse", (0.9, 0.9, 0.9), None, 0.5, 1.0))
+        for (x, y), d in zip(pts, h, strict=True):
+            v, f = quad((x - PANEL / 2, y - PANEL / 2, 1.0 + d - 0.02), (0.0, PANEL, 0.0), (PANEL, 0.0, 0.0))
+            scene.objects.append(SceneObject(f"light#{inst}/panel", CLASS_ID["light"], inst, v.astype(np.float32),
+                                             f.astype(np.int32), np.zeros((4, 2), np.float32), mat,
+                                             (float(radiance),) * 3))
             inst += 1
+            added += 1
+    return added
 
 
-def reimport(meta: dict, where: str | os.PathLike) -> Scene:
-    """Re-import the source recorded in an imported scene's scene.json, after checking its sha256."""
-    src = Path(meta.get("source", ""))
-    if not src.is_file():
-        raise PanosuncgError(f"imported scene's source {str(src)!r} is missing", where)
-    if sha256_file(src) != meta.get("sha256"):
-        raise PanosuncgError(f"imported scene's source {str(src)!r} has changed (sha256 differs)", where)
-    params = meta.get("params", {})
-    return import_mesh(src, up=params.get("up", "auto"), scale=float(params.get("scale", 1.0)))
+# ----------------------------------------------------------------------------- folders
+
+def save_imported(scene: Scene, out_dir: str | os.PathLike) -> None:
+    """Write an imported scene's folder: scene.glb, and scene.json with the glb's sha256 and the
+    content hashes of the scene as :func:`load_imported` reads it back."""
+    from panosuncg.scenes.scene import save_scene, scene_json
+
+    out = Path(out_dir)
+    save_scene(scene, out)
+    again = load_imported(out, {**scene.meta, "plan": {"rooms": [r.__dict__ for r in scene.rooms]}}, check=False)
+    write_json(out / "scene.json", {**scene_json(again), "glb_sha256": sha256_file(out / "scene.glb")})
+
+
+def load_imported(scene_dir: str | os.PathLike, meta: dict | None = None, check: bool = True) -> Scene:
+    """The imported scene of a folder, from its own scene.glb (the source file is not needed).
+
+    Raises:
+        PanosuncgError: scene.glb missing, or changed since import (sha256 differs).
+    """
+    from panosuncg.scenes.scene import Scene
+
+    folder = Path(scene_dir)
+    meta = read_json(folder / "scene.json") if meta is None else meta
+    glb = folder / "scene.glb"
+    if not glb.is_file():
+        raise PanosuncgError("imported scene has no scene.glb next to its scene.json", folder)
+    if check and meta.get("glb_sha256") and sha256_file(glb) != meta["glb_sha256"]:
+        raise PanosuncgError("scene.glb differs from the one recorded at import (sha256); re-import the source", glb)
+    parts = read_parts(glb, lambda m: None)
+    R = rotation("y")
+    for p in parts:
+        p.vertices = p.vertices @ R.T
+    objects, materials = _objects(parts)
+    rooms = [Room(**{**r, "polygon": [tuple(q) for q in r["polygon"]], "interior": [tuple(q) for q in r["interior"]],
+                     "centre": tuple(r["centre"])}) for r in meta.get("plan", {}).get("rooms", [])]
+    keep = ("generator", "version", "source", "sha256", "params", "import", "environment")
+    return Scene({k: meta[k] for k in keep if k in meta}, objects, materials, rooms)

@@ -109,6 +109,7 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
         if black is None:
             black = mi.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}})
         out[key] = _mesh(mi, key, obj, black, emitter)
-    if environment:
-        out["outside_env"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(ENV_RADIANCE)}}
+    sky = scene.meta.get("environment")  # an imported scene's sky light (``scene import --sky``)
+    if environment or sky:
+        out["outside_env"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(sky or ENV_RADIANCE)}}
     return out

@@ -250,8 +250,8 @@ def load_scene(scene_dir: str | os.PathLike, verify: bool = True) -> Scene:
 
     Procedural scenes are regenerated from seed and config and, with ``verify``,
     checked against the recorded content hashes (a mismatch means another numpy or
-    platform produced different arrays); imported scenes are re-imported from the
-    recorded source after checking its sha256.
+    platform produced different arrays); imported scenes are read from the folder's own
+    scene.glb (checked against its recorded sha256), so the source file is not needed.
     """
     path = Path(scene_dir) / "scene.json"
     meta = read_json(path)
@@ -270,10 +270,10 @@ def load_scene(scene_dir: str | os.PathLike, verify: bool = True) -> Scene:
             raise PanosuncgError(f"regenerated scene differs from the recorded hashes: {why} "
                                  "(load_scene(..., verify=False) skips this check)", path)
         return scene
-    from panosuncg.scenes.importer import IMPORT_GENERATOR, reimport
+    from panosuncg.scenes.importer import IMPORT_GENERATOR, load_imported
 
     if gen == IMPORT_GENERATOR:
-        return reimport(meta, path)
+        return load_imported(path.parent, meta, check=verify)
     raise PanosuncgError(f"unknown scene generator {gen!r}", path)
 
 
