@@ -196,3 +196,21 @@ def test_trajectory_plan_refuses_what_scene_import_refuses(tmp_path):
                                            ("sofas", "sofa"), ("HTMLTable", "table")])
 def test_labels_from_node_names_whole_words(name, cls):
     assert label_from_name(name)[0] == (CLASS_ID[cls] if cls else 0)
+
+
+def test_planner_in_a_small_room_names_the_binding_limit_and_its_suggestion_works(tmp_path):
+    import re
+
+    from panosuncg.trajectories import Planner, TrajectoryConfig
+
+    room_mesh(2.0, 2.0, 2.5, bed=False).export(tmp_path / "small.ply")
+    mesh = import_mesh(tmp_path / "small.ply").mesh()
+    with pytest.raises(PanosuncgError, match=r"\(min_frames - 1\) x speed / fps = 9 x 0.5 / 5 = 0.90 m") as err:
+        Planner(mesh, TrajectoryConfig()).plan(1, 0)
+    msg = err.value.message
+    assert "binding limit: " in msg and "--clearance" in msg and "--speed" in msg and "--min-frames" in msg
+    speed, clearance = map(float, re.search(r"e\.g\. --speed ([\d.]+) --clearance ([\d.]+)", msg).groups())
+    trajs = Planner(mesh, TrajectoryConfig(speed=speed, clearance=clearance)).plan(1, 0)
+    assert len(trajs[0]) >= 10
+    with pytest.raises(PanosuncgError, match=r"relax it with --clearance 0\.[0-9]+ or less"):
+        Planner(mesh, TrajectoryConfig(clearance=1.05, height_range=(1.2, 1.3)))

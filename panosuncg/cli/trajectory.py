@@ -52,6 +52,7 @@ def command() -> None:
 @click.option("--config", "config_path", type=click.Path(exists=True, dir_okay=False),
               help="TrajectoryConfig fields as JSON or TOML (optionally under [trajectory])")
 @click.option("--frames", type=int, help="target frames per trajectory [45]")
+@click.option("--min-frames", type=int, help="shortest trajectory accepted [10, at most --frames]")
 @click.option("--fps", type=float, help="frame rate [5]")
 @click.option("--speed", type=float, help="walking speed, m/s [0.5]")
 @click.option("--clearance", type=float, help="minimum distance to geometry, m [0.35]")
@@ -59,13 +60,13 @@ def command() -> None:
 @click.option("--noise-scale", type=float, help="multiplier of the IMU biases [1]")
 @click.option("--imu/--no-imu", default=None, help="also write imu.csv [no]")
 @click.option("--plot/--no-plot", default=True, show_default=True, help="write trajectories.png")
-def plan(scene_dir, count, seed, out, waypoints, config_path, frames, fps, speed, clearance,
+def plan(scene_dir, count, seed, out, waypoints, config_path, frames, min_frames, fps, speed, clearance,
          orientation, noise_scale, imu, plot) -> None:
     """Plan trajectories in SCENE_DIR (a scene directory or a mesh file) into OUT/traj_NN/."""
     from panosuncg.trajectories import Planner, from_waypoints, plot_trajectories, save_trajectory
     from panosuncg.trajectories._mesh import as_mesh
 
-    cfg = _load_config(config_path, {"frames": frames, "fps": fps, "speed": speed, "clearance": clearance,
+    cfg = _load_config(config_path, {"frames": frames, "min_frames": min_frames, "fps": fps, "speed": speed, "clearance": clearance,
                                      "orientation": orientation, "noise_scale": noise_scale, "imu": imu})
     mesh, scene_id = as_mesh(scene_dir)
     planner = Planner(mesh, cfg)

@@ -270,9 +270,11 @@ class Planner:
         self.threshold = config.clearance + config.grid_margin
         self.safe = self.fs.dist >= self.threshold
         if not self.safe.any():
+            most = self.fs.dist.max() - config.grid_margin
             raise PanosuncgError(
                 f"no free space with {config.clearance} m clearance at camera height "
-                f"(largest clearance found: {self.fs.dist.max():.2f} m)"
+                f"(largest clearance found: {self.fs.dist.max():.2f} m); relax it with --clearance "
+                + (f"{max(0.0, most - 0.01):.2f} or less" if most > 0.02 else "(the scene may not enclose any space)")
             )
         c, dist = config.centre_distance, self.fs.dist
         self.cost = np.where(
@@ -286,6 +288,7 @@ class Planner:
         self.rooms = [int(i) + 1 for i in order if area[i] >= max(0.25, 0.3 * self.length)]
         self.rooms = self.rooms or [int(order[0]) + 1]
         self.taken = np.zeros(self.fs.shape, dtype=bool)  # cells of trajectories planned so far
+        self._longest, self._bent, self._unsafe = 0, 0, 0  # of the attempts: for the failure message
 
     # -- public -------------------------------------------------------------------
     def plan(self, count: int, seed: int, scene_id: str | None = None) -> list[Trajectory]:
@@ -316,10 +319,7 @@ class Planner:
                 if t is not None and (traj is None or len(t) > len(traj)):
                     traj = t
             if traj is None:
-                raise PanosuncgError(
-                    f"could not plan trajectory {k} of at least {cfg.min_frames} frames with "
-                    f"{cfg.clearance} m clearance after {_ATTEMPTS} attempts"
-                )
+                raise PanosuncgError(self._failure(k))
             for w in traj.meta["warnings"]:
                 log.warning(w)
             n_room += not through_door
@@ -328,6 +328,39 @@ class Planner:
             self.taken[rc[:, 0], rc[:, 1]] = True
             out.append(traj)
         return out
+
+    def _failure(self, k: int) -> str:
+        """Why trajectory ``k`` could not be planned: the binding limit and the options that relax it."""
+        cfg, fs = self.config, self.fs
+        need = (cfg.min_frames - 1) * cfg.step
+        labels, n = ndimage.label(self.safe)
+        sizes = np.bincount(labels.ravel())[1:]
+        big = labels == (int(np.argmax(sizes)) + 1)
+        # the longest shortest path inside the largest free region (two sweeps of a geodesic distance)
+        cost = np.where(big, 1.0, np.inf)
+        far = tuple(np.argwhere(big)[0])
+        for _ in range(2):
+            d, _tb = MCP_Geometric(cost).find_costs([far])
+            d = np.where(np.isfinite(d), d, -1.0)
+            far = np.unravel_index(int(np.argmax(d)), d.shape)
+        span = float(d.max()) * fs.cell
+        head = (f"could not plan trajectory {k} of at least {cfg.min_frames} frames after {_ATTEMPTS} attempts: "
+                f"it needs a path of (min_frames - 1) x speed / fps = {cfg.min_frames - 1} x {cfg.speed:g} / "
+                f"{cfg.fps:g} = {need:.2f} m keeping {cfg.clearance:g} m clearance")
+        where = (f"; the free space at that clearance is {sizes.max() * fs.cell**2:.2f} m2, its longest path "
+                 f"{span:.2f} m; the longest attempt reached {max(self._longest - 1, 0) * cfg.step:.2f} m")
+        if span < need:
+            why = "binding limit: path length (the free space is shorter than the path)"
+        elif self._bent:
+            why = (f"binding limit: bends (attempts were cut at a turn tighter than min_turn_radius "
+                   f"{cfg.min_turn_radius:g} m)")
+        else:
+            why = "binding limit: clearance (attempts came closer than the clearance to the mesh)"
+        relax = ("relax with --min-frames N (or --frames), --speed (m/s), --fps, --clearance (m), "
+                 "or min_turn_radius in --config; e.g. "
+                 f"--speed {max(0.05, cfg.speed * min(0.4, 0.8 * span / need)):.2f} "
+                 f"--clearance {max(0.1, cfg.clearance - 0.1):.2f}")
+        return f"{head}{where}; {why}; {relax}"
 
     # -- starts and goals ---------------------------------------------------------
     def _room_start(self, room: int | None, starts: list[np.ndarray], rng: np.random.Generator) -> tuple:
@@ -533,7 +566,11 @@ class Planner:
         sharp = np.nonzero(turn_angles(points) > cfg.max_turn)[0]
         if len(sharp):
             points = points[: sharp[0] + 2]
-        return points if len(points) >= cfg.min_frames else None
+        self._longest = max(self._longest, len(points))
+        if len(points) < cfg.min_frames:
+            self._bent += bool(len(sharp))
+            return None
+        return points
 
     def _finish(self, k, seed, T_wc, height, scene_id, through_door, repaired) -> Trajectory:
         cfg = self.config
