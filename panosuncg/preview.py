@@ -98,29 +98,62 @@ def contact_sheet(root: str | os.PathLike, scene: str, traj: str, out: str | os.
     return out
 
 
+def frame_rays(shape: tuple[int, int], path: str | os.PathLike | None = None) -> np.ndarray:
+    """Unit camera-frame ray [H, W, 3] of every pixel of a frame file of ``shape``.
+
+    An equirect is H x 2H (SPEC section 2); a cubemap render is a strip of six w x w faces,
+    w x 6w, in the paper's face order (SPEC section 3). Any other shape is refused.
+    """
+    import torch
+
+    from panosuncg.geometry.cubemap import face_rays
+    from panosuncg.geometry.equirect import equirect_rays
+    from panosuncg.render.renderer import faces_to_strip
+
+    h, w = shape
+    if w == 2 * h:
+        return equirect_rays(h, dtype=torch.float64).numpy()
+    if w == 6 * h:
+        return faces_to_strip(face_rays(h, dtype=torch.float64).numpy())
+    raise PanosuncgError(f"a {h} x {w} frame is neither an equirect (W = 2H) nor a cube-face strip (W = 6H)", path)
+
+
 def frame_points(root: str | os.PathLike, scene: str, traj: str, frame: int, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """One frame's valid depth pixels as world points and colours.
+
+    Equirect and cubemap-strip frames alike; with ``stride`` every n-th pixel of the full
+    grid in each direction (rays and colours of exactly those pixels).
 
     Returns:
         ``(points [N, 3] float64 world metres, colours [N, 3] uint8)``.
     """
-    import torch
+    from panosuncg.geometry import read_tum
 
-    from panosuncg.geometry import depth_to_points_equi, read_tum
-
+    if stride < 1:
+        raise PanosuncgError(f"stride must be at least 1, got {stride}")
     root = Path(root)
     base = root / scene / traj
-    depth = read_depth_exr(base / "depth" / f"{frame:06d}.exr")[::stride, ::stride]
+    depth_path = base / "depth" / f"{frame:06d}.exr"
+    full = read_depth_exr(depth_path)
     rgb = read_png(base / "rgb" / f"{frame:06d}.png")
-    h = depth.shape[0]
-    if rgb.shape[0] != h:  # sample colours at the strided pixel centres
-        rgb = rgb[stride // 2 :: stride, stride // 2 :: stride][:h]
+    if rgb.shape[:2] != full.shape:
+        raise PanosuncgError(f"rgb is {rgb.shape[0]} x {rgb.shape[1]} but depth is {full.shape[0]} x {full.shape[1]}",
+                             base / "rgb" / f"{frame:06d}.png")
+    rays = frame_rays(full.shape, depth_path)[::stride, ::stride]
+    depth, rgb = full[::stride, ::stride], rgb[::stride, ::stride]
     _, T_wc = read_tum(base / "poses.txt")
-    if frame >= len(T_wc):
+    line = frame
+    if (base / "render.json").is_file():  # ``render --frames``: poses.txt holds the rendered frames only
+        frames = read_json(base / "render.json").get("frames")
+        if isinstance(frames, list) and len(frames) == len(T_wc):
+            if frame not in frames:
+                raise PanosuncgError(f"frame {frame} was not rendered (render.json lists {len(frames)})", base)
+            line = frames.index(frame)
+    if line >= len(T_wc):
         raise PanosuncgError(f"frame {frame} beyond the {len(T_wc)} poses", base / "poses.txt")
-    pts = depth_to_points_equi(torch.from_numpy(depth.astype(np.float64))[None, None])[0].numpy()
     valid = depth > 0
-    p = pts[valid] @ T_wc[frame, :3, :3].T + T_wc[frame, :3, 3]
+    pts = rays[valid] * depth[valid, None].astype(np.float64)
+    p = pts @ T_wc[line, :3, :3].T + T_wc[line, :3, 3]
     return p, rgb[valid][:, :3]
 
 
