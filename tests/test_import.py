@@ -214,3 +214,30 @@ def test_planner_in_a_small_room_names_the_binding_limit_and_its_suggestion_work
     assert len(trajs[0]) >= 10
     with pytest.raises(PanosuncgError, match=r"relax it with --clearance 0\.[0-9]+ or less"):
         Planner(mesh, TrajectoryConfig(clearance=1.05, height_range=(1.2, 1.3)))
+
+
+def test_big_mesh_is_planned_on_a_simplified_copy_with_its_error_added(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    from panosuncg.cli import cli
+    from panosuncg.trajectories import planner
+
+    m = import_mesh(CORNELL).mesh(include_emitters=True)  # single-sided surfaces, like a scan
+    v, f = m.vertices, m.faces
+    while len(f) < 12_000:  # a scan-like density: split the largest triangles
+        big = np.argsort(-trimesh.triangles.area(v[f]))[: len(f) // 2 + 1]
+        v, f = trimesh.remesh.subdivide(v, f, face_index=big)
+    dense = trimesh.Trimesh(v, f)
+    small, err = planner.simplify_for_planning(dense, max_triangles=len(f) // 2)
+    assert 0 < len(small.faces) <= len(f) // 2 and 0 < err < 0.2
+    _, dist, _ = trimesh.proximity.closest_point(small, dense.vertices[::7])
+    assert dist.max() <= err
+    dense.export(tmp_path / "dense.ply")
+    monkeypatch.setattr(planner, "PLAN_TRIANGLES", int(0.9 * len(f)))
+    res = CliRunner().invoke(cli, ["trajectory", "plan", str(tmp_path / "dense.ply"), "--count", "1", "--no-plot",
+                                   "--out", str(tmp_path / "t"), "--speed", "0.08", "--clearance", "0.05",
+                                   "--frames", "6"])
+    assert res.exit_code == 0, res.output
+    assert "planning on a simplified copy" in res.stderr and "planned trajectory 1/1" in res.stderr
+    clearance = read_json(tmp_path / "t" / "traj_00" / "trajectory.json")["config"]["clearance"]
+    assert 0.05 < clearance < 0.05 + err

@@ -68,13 +68,31 @@ def plan(scene_dir, count, seed, out, waypoints, config_path, frames, min_frames
 
     cfg = _load_config(config_path, {"frames": frames, "min_frames": min_frames, "fps": fps, "speed": speed, "clearance": clearance,
                                      "orientation": orientation, "noise_scale": noise_scale, "imu": imu})
-    mesh, scene_id = as_mesh(scene_dir)
+    import time
+
+    from panosuncg.trajectories.planner import PLAN_TRIANGLES, simplify_for_planning
+
+    def say(msg: str) -> None:
+        click.echo(msg, err=True)
+
+    t0 = time.perf_counter()
+    full, scene_id = as_mesh(scene_dir)
+    say(f"scene: {len(full.faces):,} triangles ({time.perf_counter() - t0:.1f} s)")
+    mesh, err = simplify_for_planning(full)
+    if err:
+        cfg = cfg.model_copy(update={"clearance": cfg.clearance + err})
+        say(f"planning on a simplified copy: {len(mesh.faces):,} triangles (vertices merged within {err * 100:.1f} cm; "
+            f"the limit is {PLAN_TRIANGLES:,}); clearance raised by that to {cfg.clearance:.3f} m")
+    t0 = time.perf_counter()
     planner = Planner(mesh, cfg)
+    say(f"free space: {planner.fs.shape[0]} x {planner.fs.shape[1]} cells of {planner.fs.cell:g} m "
+        f"({time.perf_counter() - t0:.1f} s)")
     if waypoints:
         trajs = [from_waypoints(p, mesh, cfg, seed=seed, index=k, free_space=planner.fs)
                  for k, p in enumerate(waypoints)]
     else:
-        trajs = planner.plan(count, seed, scene_id)
+        trajs = planner.plan(count, seed, scene_id,
+                             on_trajectory=lambda k, t: say(f"planned trajectory {k + 1}/{count}: {len(t)} frames"))
     out_p = Path(out)
     names = [f"traj_{k:02d}" for k in range(len(trajs))]
     for name, traj in zip(names, trajs, strict=True):

@@ -179,7 +179,8 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
         mesh.vertices = v0 * scale
         cent, a_ = cent0 @ rotation(chosen).T * scale, area * scale * scale
         try:
-            z0, floor_msg = _choose_floor(mesh, cent, normal, a_, floor_height, path, chosen)
+            rays = _UpRays(mesh, normal)
+            z0, floor_msg = _choose_floor(mesh, rays, cent, normal, a_, floor_height, path, chosen)
         except PanosuncgError as exc:
             first_error = first_error or exc
             if uname == "given" or floor_height is not None:
@@ -200,13 +201,14 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
     _say(log, floor_msg, notes)
     shift = np.array([0.0, 0.0, z0])
     mesh.vertices = mesh.vertices - shift
+    rays.dz = z0
     for p, (lo, hi) in zip(parts, _spans(parts), strict=True):
         p.vertices = mesh.vertices[lo:hi]
     cent = cent - shift
 
     scene = Scene({}, *_objects(parts))
     t1 = time.perf_counter()
-    scene.rooms = _rooms(mesh, cent, normal, area, path, z0)
+    scene.rooms = _rooms(mesh, rays, cent, normal, area, path, z0)
     _say(log, f"rooms: {len(scene.rooms)} ({', '.join(f'{r.area:.1f} m2, ceiling {r.ceiling_height:.2f} m' for r in scene.rooms)}; "
               f"{time.perf_counter() - t1:.1f} s)", notes)
     if exposure == "auto":
@@ -217,7 +219,7 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
     for o in scene.objects:
         if o.emission is not None:
             o.emission = tuple(c * light_strength for c in o.emission)
-    added = _add_lights(scene, light_strength)
+    added = _add_lights(scene, rays, light_strength)
     own = sum(o.emission is not None for o in scene.objects) - added
     _say(log, f"lights: {own} emitting parts from the file, {added} panels added"
               + (f", sky radiance {sky:g}" if sky else ""), notes)
@@ -246,13 +248,27 @@ def _trimesh(parts: list[Part]):
     return trimesh.Trimesh(v, f, process=False, validate=False)
 
 
-def _ray_hits(mesh, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-    """Distance to the first hit along each ray (inf if none)."""
-    locs, idx, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
-    d = np.full(len(origins), np.inf)
-    if len(idx):
-        d[idx] = np.linalg.norm(locs - origins[idx], axis=1)
-    return d
+class _UpRays:
+    """Vertical (+z) rays against the near-horizontal faces of a mesh, the only ones such a ray
+    can meet; one Embree scene, built once. ``dz`` is added to the origins (the floor shift)."""
+
+    def __init__(self, mesh, normal: np.ndarray):
+        import trimesh
+
+        keep = np.abs(normal[:, 2]) > 0.3
+        self.down = normal[keep, 2] < 0
+        self.mesh = trimesh.Trimesh(mesh.vertices, mesh.faces[keep], process=False, validate=False)
+        self.dz = 0.0
+
+    def up(self, origins: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(distance to the first face above each origin (inf: none), that face faces down)."""
+        o = origins + np.array([0.0, 0.0, self.dz])
+        d, facing = np.full(len(o), np.inf), np.zeros(len(o), bool)
+        if len(o) and len(self.down):
+            locs, idx, tri = self.mesh.ray.intersects_location(o, np.tile([0.0, 0.0, 1.0], (len(o), 1)),
+                                                               multiple_hits=False)
+            d[idx], facing[idx] = locs[:, 2] - o[idx, 2], self.down[tri]
+        return d, facing
 
 
 def _sample_points(mesh, area, sel, k, rng) -> np.ndarray:
@@ -266,23 +282,20 @@ def _sample_points(mesh, area, sel, k, rng) -> np.ndarray:
     return t[:, 0] + w[:, :1] * (t[:, 1] - t[:, 0]) + w[:, 1:] * (t[:, 2] - t[:, 0])
 
 
-def _coverage(mesh, pts: np.ndarray) -> np.ndarray:
+def _coverage(rays: _UpRays, pts: np.ndarray) -> np.ndarray:
     """Distance from each floor point (5 cm above it) up to the first geometry facing down at it.
 
     A point under a wall or inside furniture sees the top of that solid from inside (facing
     up): inf. Where the file's normals are unreliable (few hits face the ray), any hit counts.
     """
-    o = pts + np.array([0.0, 0.0, 0.05])
-    locs, idx, tri = mesh.ray.intersects_location(o, np.tile([0.0, 0.0, 1.0], (len(o), 1)), multiple_hits=False)
-    d = np.full(len(o), np.inf)
-    if len(idx):
-        facing = mesh.face_normals[tri][:, 2] < 0
-        keep = facing if facing.mean() >= 0.3 else np.ones(len(idx), bool)
-        d[idx[keep]] = np.linalg.norm(locs[keep] - o[idx[keep]], axis=1) + 0.05
-    return d
+    d, facing = rays.up(pts + np.array([0.0, 0.0, 0.05]))
+    hit = np.isfinite(d)
+    if hit.any() and facing[hit].mean() >= 0.3:
+        d = np.where(facing, d, np.inf)
+    return d + 0.05
 
 
-def _choose_floor(mesh, cent, normal, area, floor_height, path, up) -> tuple[float, str]:
+def _choose_floor(mesh, rays, cent, normal, area, floor_height, path, up) -> tuple[float, str]:
     """(height (world z, metres, before the shift) of the floor, a line saying why); see the module docstring."""
     horiz = np.abs(normal[:, 2]) > 0.9
     rng = np.random.Generator(np.random.PCG64(0))
@@ -306,7 +319,7 @@ def _choose_floor(mesh, cent, normal, area, floor_height, path, up) -> tuple[flo
     for i in cand:
         z = levels[i] * 0.02
         pts = _sample_points(mesh, area, horiz & (np.abs(cent[:, 2] - z) < 0.03), 300, rng)
-        h = _coverage(mesh, pts)
+        h = _coverage(rays, pts)
         frac = float(((h > CEILING_RANGE[0]) & (h < CEILING_RANGE[1])).mean())
         tried.append((z, acc[i], frac))
         if frac >= ENCLOSED_FRACTION and (best is None or acc[i] * frac > best[1] * best[2]):
@@ -358,7 +371,7 @@ def _objects(parts: list[Part]) -> tuple[list[SceneObject], list[Material]]:
     return objects, materials
 
 
-def _rooms(mesh, cent, normal, area, path, z0: float) -> list[Room]:
+def _rooms(mesh, rays, cent, normal, area, path, z0: float) -> list[Room]:
     """Connected parts of the floor (z = 0) that have a ceiling above them, as Rooms."""
     import shapely
     from scipy import ndimage
@@ -388,7 +401,7 @@ def _rooms(mesh, cent, normal, area, path, z0: float) -> list[Room]:
     xy = lo + (cells + 0.5) * CELL
     keep = rng.permutation(len(xy))[:20000]
     h = np.full(len(xy), np.nan)
-    h[keep] = _coverage(mesh, np.column_stack([xy[keep], np.zeros(len(keep))]))
+    h[keep] = _coverage(rays, np.column_stack([xy[keep], np.zeros(len(keep))]))
     covered = np.zeros(shape, bool)
     ok = (h > CEILING_RANGE[0]) & (h < CEILING_RANGE[1])
     covered[cells[ok, 0], cells[ok, 1]] = True
@@ -463,14 +476,13 @@ def _expose(scene) -> float | None:
     return gain
 
 
-def _add_lights(scene, light_strength: float) -> int:
+def _add_lights(scene, rays: _UpRays, light_strength: float) -> int:
     """Square ceiling panels (0.6 m, ~3 m apart) in rooms with no emitter of their own; returns how many."""
     import shapely
     from shapely.geometry import Polygon
 
     emit = [o.vertices.astype(np.float64) for o in scene.objects if o.emission is not None]
     emit_xyz = np.concatenate(emit) if emit else np.zeros((0, 3))
-    mesh = scene.mesh()
     rho = _albedo(scene)
     mat = None
     inst = max(o.instance for o in scene.objects) + 1
@@ -490,7 +502,7 @@ def _add_lights(scene, light_strength: float) -> int:
         pts = pts[shapely.contains_xy(poly, pts[:, 0], pts[:, 1])]
         if len(pts) == 0:
             pts = np.array([r.centre])
-        h = _ray_hits(mesh, np.column_stack([pts, np.full(len(pts), 1.0)]), np.tile([0.0, 0.0, 1.0], (len(pts), 1)))
+        h, _ = rays.up(np.column_stack([pts, np.full(len(pts), 1.0)]))
         pts, h = pts[np.isfinite(h)], h[np.isfinite(h)]
         if len(pts) == 0:
             continue

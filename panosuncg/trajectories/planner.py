@@ -22,6 +22,7 @@ Pipeline per trajectory (all from the triangle mesh, :mod:`.freespace`):
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 
 import numpy as np
 import trimesh
@@ -51,6 +52,41 @@ def free_space_for(mesh: trimesh.Trimesh, config: TrajectoryConfig) -> FreeSpace
     return compute_free_space(
         mesh, config.cell_size, config.obstacle_low, config.obstacle_high, config.floor_tolerance
     )
+
+
+# Above this many triangles the planner works on a vertex-clustered copy of the mesh: 1M took
+# 0.85 GB and about 35 s to plan one trajectory (bench/bench_import.py --plan).
+PLAN_TRIANGLES = 2_000_000
+
+
+def simplify_for_planning(mesh: trimesh.Trimesh, max_triangles: int | None = None,
+                          cell: float = 0.01) -> tuple[trimesh.Trimesh, float]:
+    """``(mesh, error_m)``: ``mesh`` itself if small enough, else a vertex-clustered copy.
+
+    Vertices are merged per cube of side ``cell`` (grown by 1.25 until at most ``max_triangles``
+    remain) into their mean, so no surface moves by more than ``error_m`` = cell * sqrt(3);
+    the caller adds that to the clearance. Faces that collapse are dropped.
+    ``max_triangles`` defaults to :data:`PLAN_TRIANGLES`.
+    """
+    max_triangles = PLAN_TRIANGLES if max_triangles is None else max_triangles
+    if len(mesh.faces) <= max_triangles:
+        return mesh, 0.0
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    while True:
+        key = np.floor((v - v.min(0)) / cell).astype(np.int64)
+        _, inv, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        inv = inv.ravel()
+        g = inv[f]
+        g = g[(g[:, 0] != g[:, 1]) & (g[:, 1] != g[:, 2]) & (g[:, 0] != g[:, 2])]
+        if len(g):  # drop duplicates, keeping each face's winding (its orientation marks the floor)
+            g = g[np.sort(np.unique(np.sort(g, axis=1), axis=0, return_index=True)[1])]
+        if len(g) <= max_triangles:
+            break
+        cell *= 1.25
+    centre = np.stack([np.bincount(inv, weights=v[:, k], minlength=len(counts)) for k in range(3)], axis=1)
+    out = trimesh.Trimesh(centre / counts[:, None], g, process=False)
+    return out, float(cell * np.sqrt(3.0))
 
 
 def plan_trajectories(
@@ -291,7 +327,9 @@ class Planner:
         self._longest, self._bent, self._unsafe = 0, 0, 0  # of the attempts: for the failure message
 
     # -- public -------------------------------------------------------------------
-    def plan(self, count: int, seed: int, scene_id: str | None = None) -> list[Trajectory]:
+    def plan(self, count: int, seed: int, scene_id: str | None = None,
+             on_trajectory: Callable[[int, Trajectory], None] | None = None) -> list[Trajectory]:
+        """``count`` trajectories (``on_trajectory(k, traj)`` is called as each is planned)."""
         cfg = self.config
         rng = np.random.default_rng(seed)
         n_door = round(count * cfg.door_fraction) if self.doors else 0
@@ -327,6 +365,8 @@ class Planner:
             rc = np.rint(self.fs.to_grid(traj.positions)).astype(int)
             self.taken[rc[:, 0], rc[:, 1]] = True
             out.append(traj)
+            if on_trajectory is not None:
+                on_trajectory(k, traj)
         return out
 
     def _failure(self, k: int) -> str:
