@@ -241,3 +241,45 @@ def test_big_mesh_is_planned_on_a_simplified_copy_with_its_error_added(tmp_path,
     assert "planning on a simplified copy" in res.stderr and "planned trajectory 1/1" in res.stderr
     clearance = read_json(tmp_path / "t" / "traj_00" / "trajectory.json")["config"]["clearance"]
     assert 0.05 < clearance < 0.05 + err
+
+
+@pytest.mark.parametrize("mode", ["MASK", "OPAQUE"])
+def test_gltf_alpha_mask_is_cut_out_for_every_pass(tmp_path, mode):
+    from PIL import Image
+
+    room = room_mesh(bed=False)
+    rgba = np.full((16, 16, 4), 255, np.uint8)
+    rgba[:, :8, 3] = 0  # the left half of the leaf texture is transparent
+    mat = trimesh.visual.material.PBRMaterial(baseColorTexture=Image.fromarray(rgba), alphaMode=mode, alphaCutoff=0.5)
+    # a 1 x 1 m horizontal "leaf" card at 1.2 m; u runs along world x
+    v = np.array([[1, 1, 1.2], [2, 1, 1.2], [2, 2, 1.2], [1, 2, 1.2]], float)
+    leaf = trimesh.Trimesh(v @ WORLD_TO_YUP.T, [[0, 1, 2], [0, 2, 3]], process=False,
+                           visual=trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [1, 1], [0, 1]], material=mat))
+    ts = trimesh.Scene()
+    ts.add_geometry(trimesh.Trimesh(room.vertices @ WORLD_TO_YUP.T, room.faces), node_name="room")
+    ts.add_geometry(leaf, node_name="foliage")
+    ts.export(tmp_path / "plant.glb")
+    scene = import_mesh(tmp_path / "plant.glb")
+    obj = next(o for o in scene.objects if o.name == "foliage")
+    assert obj.semantic == CLASS_ID["plant"]
+    t = obj.vertices[obj.faces].astype(np.float64)
+    area = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum() / 2
+    mesh = scene.mesh()
+    o = np.array([[1.25, 1.5, 0.5], [1.75, 1.5, 0.5]])  # below the transparent and the opaque half
+    locs, idx, _ = mesh.ray.intersects_location(o, np.tile([0.0, 0.0, 1.0], (2, 1)), multiple_hits=False)
+    up = dict(zip(idx.tolist(), locs[:, 2].tolist(), strict=True))
+    assert up[1] == pytest.approx(1.2, abs=1e-4)  # the opaque half stops the ray
+    if mode == "MASK":
+        assert area == pytest.approx(0.5, abs=0.02) and up[0] == pytest.approx(2.5, abs=1e-4)  # through to the ceiling
+        assert scene.materials[obj.material].texture.shape[2] == 3
+    else:
+        assert area == pytest.approx(1.0, abs=1e-6) and up[0] == pytest.approx(1.2, abs=1e-4)
+
+
+def test_import_refuses_past_the_triangle_limit_with_a_hint(tmp_path, monkeypatch):
+    from panosuncg.scenes import importer
+
+    room_mesh().export(tmp_path / "room.ply")
+    monkeypatch.setattr(importer, "MAX_TRIANGLES", 50)
+    with pytest.raises(PanosuncgError, match=r"84 triangles exceed the import limit of 50.*decimate"):
+        import_mesh(tmp_path / "room.ply")

@@ -3,7 +3,8 @@
 Pipeline (each choice is reported through ``log`` and recorded in scene.json ``import``):
 
 1. read the file's parts (:mod:`panosuncg.scenes.meshfile`: OBJ as distributed, MTL
-   ``Ke`` and glTF emission, alpha cut-outs, non-finite vertices reported);
+   ``Ke`` and glTF emission, non-finite vertices reported); glTF ``alphaMode MASK``
+   materials are cut out as geometry (:func:`_cut_out`);
 2. up axis (:mod:`panosuncg.scenes.orient`, or ``up``) and units from the storey height
    (or ``scale``); the file is rotated to the z-up world and scaled to metres;
 3. floor: of the large horizontal levels, the one with the most area under a ceiling
@@ -71,7 +72,7 @@ CELL = 0.05               # room raster, metres
 # diffuse room B = pi L A_panel / (A_surfaces (1 - rho)), is that of a well exposed room.
 TARGET_REFLECTED = 0.8
 PANEL = 0.6
-MAX_TRIANGLES = 20_000_000
+MAX_TRIANGLES = 5_000_000  # 1M took 0.7 GB and 6 s of CPU (bench/results/import_1m.json)
 SKY_RADIANCE = (0.9, 1.0, 1.15)
 
 
@@ -139,10 +140,20 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
     notes: list[str] = []
     t0 = time.perf_counter()
     parts = read_parts(path, lambda m: _say(log, f"warning: {m}", notes))
+    cut = [k for k, p in enumerate(parts) if p.texture is not None and p.texture.shape[2] == 4]
+    for k in cut:
+        before = len(parts[k].faces)
+        parts[k] = _cut_out(parts[k])
+        _say(log, f"alpha cut-out (glTF alphaMode MASK) of {parts[k].name!r}: {before} triangles split at texel "
+                  f"size, {len(parts[k].faces)} opaque ones kept", notes)
+    parts = [p for p in parts if len(p.faces)]
+    if not parts:
+        raise PanosuncgError("no opaque triangles in file (every alpha cut-out is fully transparent)", path)
     n_tri = sum(len(p.faces) for p in parts)
     if n_tri > MAX_TRIANGLES:
         raise PanosuncgError(f"{n_tri:,} triangles exceed the import limit of {MAX_TRIANGLES:,}; "
-                             "decimate the mesh first (e.g. Blender's Decimate modifier)", path)
+                             "(about 0.7 GB and 6 s of CPU per million); decimate the mesh first (e.g. Blender's Decimate "
+                             "modifier, or MeshLab's Quadric Edge Collapse)", path)
     _say(log, f"read {n_tri:,} triangles in {len(parts)} parts ({time.perf_counter() - t0:.1f} s)", notes)
 
     # -- up axis and units, from the geometry in the file's frame
@@ -231,6 +242,36 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
     if sky:
         scene.meta["environment"] = [float(c) * sky for c in SKY_RADIANCE]
     return scene
+
+
+CUT_OUT_MAX_TRIANGLES = 1_000_000  # per part, after splitting
+
+
+def _cut_out(p: Part) -> Part:
+    """The part with its transparent texels removed as geometry (alpha cut-out).
+
+    Triangles are split in four (repeatedly, until a piece spans about one texel or the part
+    would exceed :data:`CUT_OUT_MAX_TRIANGLES`); pieces whose centre samples alpha 0 are
+    dropped. Depth, labels and RGB then all see the same cut-out shape. The texture keeps RGB.
+    """
+    tex = p.texture
+    h, w = tex.shape[:2]
+    x = np.concatenate([p.vertices[p.faces], p.uv[p.faces]], axis=2)  # [M, 3, 5]: xyz, uv
+    span = np.abs(x[:, :, 3:] - np.roll(x[:, :, 3:], 1, axis=1)).max(axis=(1, 2)) * max(h, w)
+    levels = int(np.clip(np.ceil(np.log2(max(float(span.max()), 1.0))), 0, 8))
+    while levels and len(x) * 4**levels > CUT_OUT_MAX_TRIANGLES:
+        levels -= 1
+    for _ in range(levels):
+        a, b, c = x[:, 0], x[:, 1], x[:, 2]
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        x = np.stack([np.stack(t, 1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))], 1).reshape(-1, 3, 5)
+    uv = x[:, :, 3:].mean(1)
+    col = np.floor(np.mod(uv[:, 0], 1.0) * w).astype(np.int64).clip(0, w - 1)
+    row = np.floor(np.mod(uv[:, 1], 1.0) * h).astype(np.int64).clip(0, h - 1)
+    x = x[tex[row, col, 3] >= 128]
+    m = len(x)
+    return Part(p.name, p.geom, x[:, :, :3].reshape(-1, 3), np.arange(3 * m).reshape(m, 3), x[:, :, 3:].reshape(-1, 2),
+                p.color, np.ascontiguousarray(tex[..., :3]), p.material_key, p.emission, p.extras)
 
 
 def _spans(parts: list[Part]) -> list[tuple[int, int]]:
