@@ -118,3 +118,33 @@ def test_point_cloud_refuses_a_frame_of_unknown_layout(cornell, tmp_path):
     with pytest.raises(PanosuncgError, match="neither an equirect"):
         frame_points(tmp_path, "cb", "odd", 0)
     assert read_png(bad / "rgb" / "000000.png").shape == (16, 48, 3)
+
+
+def test_build_from_own_scene_files_gives_a_checked_dataset(tmp_path):
+    from panosuncg.data.check import check_dataset
+    from panosuncg.render.build import build
+    from panosuncg.render.config import load_build_config
+
+    scans = tmp_path / "scans"
+    scans.mkdir()
+    shutil.copy(CORNELL, scans / CORNELL.name)
+    shutil.copy(CORNELL.with_suffix(".mtl"), scans / CORNELL.with_suffix(".mtl").name)
+    assert run_cli(["scene", "import", str(scans / CORNELL.name), "--out", str(tmp_path / "imported")]) == 0
+    (tmp_path / "build.toml").write_text(
+        '[scenes]\nfiles = ["scans/", "imported"]\n'  # a folder of meshes and an imported scene folder
+        "[splits]\ntrain = 1\ntest = 1\n"
+        "[trajectories]\nparams = { frames = 3, min_frames = 3, speed = 0.08, clearance = 0.15 }\n"
+        '[render]\nheight = 16\nspp = 1\ndenoise = false\nmodalities = ["rgb", "depth", "semantic", "instance"]\n')
+    cfg = load_build_config(tmp_path / "build.toml")
+    assert cfg.scenes.count == 2 and cfg.scenes.files[1] == str((tmp_path / "imported").resolve())
+    build(cfg, tmp_path / "data", workers=0)
+    manifest = read_json(tmp_path / "data" / "dataset.json")
+    assert manifest["splits"] == {"train": ["scene_00000"], "val": [], "test": ["scene_00001"]}
+    assert set(manifest["resolved"]["sources"]) == set(cfg.scenes.files)
+    meta = read_json(tmp_path / "data" / "scenes" / "scene_00000" / "scene.json")
+    assert meta["generator"] == "panosuncg.scenes.import" and meta["source"]["name"] == CORNELL.name
+    report = check_dataset(tmp_path / "data", samples=0)
+    assert report.ok, [str(p) for p in report.problems]
+    (tmp_path / "bad.toml").write_text('[scenes]\nfiles = ["nowhere/"]\n')
+    with pytest.raises(PanosuncgError, match="nowhere: no such mesh file or folder"):
+        load_build_config(tmp_path / "bad.toml")

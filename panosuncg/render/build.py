@@ -96,9 +96,25 @@ def task_scene(out: str, scene_id: str, seed: int, config: dict) -> dict:
     if not final.is_dir():
         cfg = BuildConfig.model_validate(config)
         staged = _stage(out_p, scene_id)
-        save_scene(generate_scene(seed, cfg.scene_config()), staged)
+        if cfg.scenes.files:
+            _user_scene(Path(cfg.scenes.files[seed - cfg.scenes.seed]), cfg.scenes.import_params, staged)
+        else:
+            save_scene(generate_scene(seed, cfg.scene_config()), staged)
         _publish(staged, final)
     return {"files": _hash_tree(final, out_p), "rss_mib": peak_rss_mib(), "pid": os.getpid()}
+
+
+def _user_scene(src: Path, params: dict, staged: Path) -> None:
+    """A user's scene into ``staged``: an imported folder copied as it is, a mesh file imported."""
+    from panosuncg.scenes import import_mesh
+    from panosuncg.scenes.importer import save_imported
+
+    if src.is_dir():
+        staged.mkdir(parents=True, exist_ok=True)
+        for name in ("scene.json", "scene.glb"):
+            shutil.copy2(src / name, staged / name)
+    else:
+        save_imported(import_mesh(src, **params), staged)
 
 
 def task_plan(out: str, scene_id: str, seed: int, config: dict) -> dict:
@@ -303,8 +319,11 @@ class BuildReport:
 def resolved_config(cfg: BuildConfig) -> dict:
     """The scene and planner parameters the build really uses (presets expanded), so that
     an edited preset cannot silently change a dataset or a resumed build."""
-    return {"scene": cfg.scene_config().model_dump(mode="json"),
-            "trajectory": cfg.trajectory_config().model_dump(mode="json")}
+    out = {"scene": cfg.scene_config().model_dump(mode="json"),
+           "trajectory": cfg.trajectory_config().model_dump(mode="json")}
+    if cfg.scenes.files:  # the user's files by content: an edited scan cannot slip into a resumed build
+        out["sources"] = {f: sha256_file(Path(f) / "scene.glb" if Path(f).is_dir() else f) for f in cfg.scenes.files}
+    return out
 
 
 def _changed_keys(then: dict, now: dict, prefix: str = "") -> list[str]:

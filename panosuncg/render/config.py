@@ -8,8 +8,8 @@ file and the dotted key. Example::
     name = "tiny"
     [scenes]            # scene i (0-based) has seed `seed + i` and id scene_{seed+i:05d}
     preset = "tiny"     # a scene preset (scenes/*.toml); `params` overrides its fields
-    count = 3
-    seed = 0
+    count = 3           # or, instead of preset and count, your own meshes (relative to this file):
+    seed = 0            # files = ["scans/", "flat.glb"]; import_params = { up = "y" }
     [splits]            # scene counts, in scene order: first train, then val, then test
     train = 2
     val = 0
@@ -45,13 +45,47 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply", ".stl", ".off")
+IMPORT_KEYS = ("up", "scale", "floor_height", "light_strength", "sky", "exposure")
+
+
 class ScenesSection(_Strict):
-    """Which scenes: ``count`` scenes of a scene preset with seeds ``seed .. seed+count-1``."""
+    """Which scenes: ``count`` scenes of a scene preset with seeds ``seed .. seed+count-1``,
+    or, with ``files``, the user's own: mesh files, imported scene folders (``scene import``),
+    or folders of either (sorted by name); ``count`` is then their number, scene i is
+    ``files[i]`` and ``import_params`` are :func:`panosuncg.scenes.import_mesh` options."""
 
     preset: str = "studio"
     count: Annotated[int, Field(ge=1)] = 1
     seed: Annotated[int, Field(ge=0)] = 0
     params: dict = Field(default_factory=dict, description="overrides of the preset's fields, by section")
+    files: tuple[str, ...] = ()
+    import_params: dict = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _expand_files(cls, data):
+        if not isinstance(data, dict) or not data.get("files"):
+            return data
+        found: list[str] = []
+        for entry in data["files"]:
+            p = Path(entry)
+            if p.is_file() and p.suffix.lower() in MESH_SUFFIXES or (p / "scene.json").is_file():
+                found.append(str(p.resolve()))
+            elif p.is_dir():
+                inner = [q for q in sorted(p.iterdir()) if (q.is_file() and q.suffix.lower() in MESH_SUFFIXES)
+                         or (q / "scene.json").is_file()]
+                if not inner:
+                    raise ValueError(f"{entry}: no mesh files ({', '.join(MESH_SUFFIXES)}) or scene folders in it")
+                found += [str(q.resolve()) for q in inner]
+            else:
+                raise ValueError(f"{entry}: no such mesh file or folder")
+        if "count" in data and data["count"] != len(found):
+            raise ValueError(f"count = {data['count']} but files name {len(found)} scenes (leave count out)")
+        bad = sorted(set(data.get("import_params") or {}) - set(IMPORT_KEYS))
+        if bad:
+            raise ValueError(f"import_params: unknown {', '.join(bad)} (known: {', '.join(IMPORT_KEYS)})")
+        return {**data, "files": found, "count": len(found)}
 
 
 class SplitsSection(_Strict):
@@ -194,4 +228,7 @@ def load_build_config(config: str | os.PathLike) -> BuildConfig:
         raise PanosuncgError(f"invalid TOML ({exc})", source) from None
     if isinstance(source, Path):
         data.setdefault("name", source.stem)
+        files = data.get("scenes", {}).get("files") if isinstance(data.get("scenes"), dict) else None
+        if isinstance(files, list):  # relative to the config file
+            data["scenes"]["files"] = [str(source.parent / f) if isinstance(f, str) else f for f in files]
     return config_from_dict(data, source)

@@ -151,7 +151,7 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
         raise PanosuncgError("no opaque triangles in file (every alpha cut-out is fully transparent)", path)
     n_tri = sum(len(p.faces) for p in parts)
     if n_tri > MAX_TRIANGLES:
-        raise PanosuncgError(f"{n_tri:,} triangles exceed the import limit of {MAX_TRIANGLES:,}; "
+        raise PanosuncgError(f"{n_tri:,} triangles exceed the import limit of {MAX_TRIANGLES:,} "
                              "(about 0.7 GB and 6 s of CPU per million); decimate the mesh first (e.g. Blender's Decimate "
                              "modifier, or MeshLab's Quadric Edge Collapse)", path)
     _say(log, f"read {n_tri:,} triangles in {len(parts)} parts ({time.perf_counter() - t0:.1f} s)", notes)
