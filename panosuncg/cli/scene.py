@@ -83,8 +83,10 @@ def preview(scene_dir: Path, out: Path | None, renders: int, spp: int, width: in
               help="Multiplies the radiance of every light, the file's own and the added panels.")
 @click.option("--sky", type=float, default=0.0, show_default=True,
               help="Radiance of a constant sky (environment) light for open scenes (atria, windows); 0: none.")
+@click.option("--exposure", type=click.Choice(["auto", "file"]), default="auto", show_default=True,
+              help="auto: scale the file's lights (one factor for all) to a well exposed room; file: keep their radiance.")
 def import_(mesh_file: Path, out: Path, up: str, scale: float | None, floor_height: float | None,
-            light_strength: float, sky: float) -> None:
+            light_strength: float, sky: float, exposure: str) -> None:
     """Import a mesh file as a self-contained scene folder (any format trimesh reads: glb/gltf/obj/ply/...).
 
     Up axis, units, floor and lights are chosen from the geometry and reported; the options override.
@@ -93,7 +95,7 @@ def import_(mesh_file: Path, out: Path, up: str, scale: float | None, floor_heig
     from panosuncg.scenes.importer import save_imported
 
     scene = import_mesh(mesh_file, up=up, scale=scale, floor_height=floor_height, light_strength=light_strength,
-                        sky=sky, log=lambda m: click.echo(m, err=True))
+                        sky=sky, exposure=exposure, log=lambda m: click.echo(m, err=True))
     save_imported(scene, out)
     click.echo(f"{out}: imported {len(scene.objects)} parts, {scene.summary()['triangles']} triangles")
 
