@@ -61,6 +61,7 @@ def test_cornell_box_imports_with_no_flags_upright_and_lit_by_its_own_light(tmp_
     names = {o.name: o.semantic for o in scene.objects}
     assert names["backWall"] == names["leftWall"] == names["rightWall"] == CLASS_ID["wall"]
     assert names["floor"] == CLASS_ID["floor"] and names["ceiling"] == CLASS_ID["ceiling"]
+    assert import_mesh(CORNELL).content_hash() == scene.content_hash()  # deterministic
     red = next(o for o in scene.objects if o.name == "leftWall")  # red wall on the left seen from the open side
     assert scene.materials[red.material].color[0] > 0.9 and float(red.vertices[:, 0].min()) < -0.98
 
