@@ -163,8 +163,10 @@ def import_mesh(path: str | os.PathLike, up: str = "auto", scale: float | None =
     rep = detect_up(cent, normal, area, prior)
     if up == "auto":
         chosen = rep.up
-        why = "ambiguous, kept the format's convention" if rep.ambiguous else rep.describe()
-        _say(log, f"up axis: {chosen} (detected; {why}; --up overrides)", notes)
+        if rep.ambiguous:
+            _say(log, f"warning: the up axis is ambiguous ({rep.describe()}); chose {chosen} ({path.suffix or 'this'} "
+                      f"files are usually {prior} up); check it with `scene preview` or pass --up", notes)
+        _say(log, f"up axis: {chosen} (detected; {rep.describe()}; --up overrides)", notes)
     else:
         chosen = up
         ax = up[-1]  # a different axis, or the same one upside down (furniture tops nearer the "ceiling")
