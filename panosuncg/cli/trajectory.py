@@ -52,6 +52,7 @@ def command() -> None:
 @click.option("--config", "config_path", type=click.Path(exists=True, dir_okay=False),
               help="TrajectoryConfig fields as JSON or TOML (optionally under [trajectory])")
 @click.option("--frames", type=int, help="target frames per trajectory [45]")
+@click.option("--min-frames", type=int, help="shortest trajectory accepted [10, at most --frames]")
 @click.option("--fps", type=float, help="frame rate [5]")
 @click.option("--speed", type=float, help="walking speed, m/s [0.5]")
 @click.option("--clearance", type=float, help="minimum distance to geometry, m [0.35]")
@@ -59,21 +60,39 @@ def command() -> None:
 @click.option("--noise-scale", type=float, help="multiplier of the IMU biases [1]")
 @click.option("--imu/--no-imu", default=None, help="also write imu.csv [no]")
 @click.option("--plot/--no-plot", default=True, show_default=True, help="write trajectories.png")
-def plan(scene_dir, count, seed, out, waypoints, config_path, frames, fps, speed, clearance,
+def plan(scene_dir, count, seed, out, waypoints, config_path, frames, min_frames, fps, speed, clearance,
          orientation, noise_scale, imu, plot) -> None:
     """Plan trajectories in SCENE_DIR (a scene directory or a mesh file) into OUT/traj_NN/."""
     from panosuncg.trajectories import Planner, from_waypoints, plot_trajectories, save_trajectory
     from panosuncg.trajectories._mesh import as_mesh
 
-    cfg = _load_config(config_path, {"frames": frames, "fps": fps, "speed": speed, "clearance": clearance,
+    cfg = _load_config(config_path, {"frames": frames, "min_frames": min_frames, "fps": fps, "speed": speed, "clearance": clearance,
                                      "orientation": orientation, "noise_scale": noise_scale, "imu": imu})
-    mesh, scene_id = as_mesh(scene_dir)
+    import time
+
+    from panosuncg.trajectories.planner import PLAN_TRIANGLES, simplify_for_planning
+
+    def say(msg: str) -> None:
+        click.echo(msg, err=True)
+
+    t0 = time.perf_counter()
+    full, scene_id = as_mesh(scene_dir)
+    say(f"scene: {len(full.faces):,} triangles ({time.perf_counter() - t0:.1f} s)")
+    mesh, err = simplify_for_planning(full)
+    if err:
+        cfg = cfg.model_copy(update={"clearance": cfg.clearance + err})
+        say(f"planning on a simplified copy: {len(mesh.faces):,} triangles (vertices merged within {err * 100:.1f} cm; "
+            f"the limit is {PLAN_TRIANGLES:,}); clearance raised by that to {cfg.clearance:.3f} m")
+    t0 = time.perf_counter()
     planner = Planner(mesh, cfg)
+    say(f"free space: {planner.fs.shape[0]} x {planner.fs.shape[1]} cells of {planner.fs.cell:g} m "
+        f"({time.perf_counter() - t0:.1f} s)")
     if waypoints:
         trajs = [from_waypoints(p, mesh, cfg, seed=seed, index=k, free_space=planner.fs)
                  for k, p in enumerate(waypoints)]
     else:
-        trajs = planner.plan(count, seed, scene_id)
+        trajs = planner.plan(count, seed, scene_id,
+                             on_trajectory=lambda k, t: say(f"planned trajectory {k + 1}/{count}: {len(t)} frames"))
     out_p = Path(out)
     names = [f"traj_{k:02d}" for k in range(len(trajs))]
     for name, traj in zip(names, trajs, strict=True):
