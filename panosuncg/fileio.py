@@ -31,8 +31,11 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     On an exception the temporary is removed and ``path`` is untouched.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    except OSError as exc:  # a parent is a file, no permission, read-only file system, ...
+        raise PanosuncgError(f"cannot write here ({exc.strerror or exc})", path) from None
     os.close(fd)
     tmp = Path(tmp)
     try:
@@ -53,18 +56,33 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
 
 
+def json_text(obj) -> str:
+    """``obj`` as indented, key-sorted, strict JSON (stable bytes for hashing; NaN and
+    infinities are refused with ValueError: they are not JSON)."""
+    return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
 def write_json(path: str | os.PathLike, obj) -> None:
-    """Write ``obj`` as indented, key-sorted JSON (stable bytes for hashing)."""
-    write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    """Write ``obj`` as :func:`json_text`, atomically."""
+    write_text(path, json_text(obj))
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
 
 
 def read_json(path: str | os.PathLike) -> dict:
+    """Parse a strict JSON file (no NaN / Infinity); PanosuncgError naming it if unusable."""
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        return json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=_no_constant)
     except FileNotFoundError:
         raise PanosuncgError("file not found", path) from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PanosuncgError(f"invalid JSON ({exc})", path) from None
+    except IsADirectoryError:
+        raise PanosuncgError("is a directory, expected a JSON file", path) from None
+    except RecursionError:
+        raise PanosuncgError("invalid JSON (nested too deeply)", path) from None
+    except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError, NaN, a 5000-digit integer
+        raise PanosuncgError(f"invalid JSON ({str(exc).splitlines()[0]})", path) from None
 
 
 def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:

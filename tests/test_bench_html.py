@@ -26,8 +26,8 @@ def test_worst_frames_finds_the_corrupted_frame_and_page_embeds_it(tmp_path):
     frames = worst_frames(report, sub, gt, count=2)
     assert frames[0]["index"] == 1 and frames[0]["key"] == target[0]
     assert frames[0]["abs_rel"] > 0.1 >= frames[1]["abs_rel"]
-    page = write_html(report, tmp_path / "r.html", sub, gt, worst=2).read_text()
-    assert page.count("<img") == 6 and "AbsRel" in page and "<table>" in page
+    page = write_html(report, tmp_path / "r.html", sub, gt, worst=2, private=True).read_text()
+    assert page.count("<img") == 6 and "AbsRel" in page and "<table>" in page and "PRIVATE" in page
 
 
 def test_constant_reference_is_scored_and_loses_to_the_truth(tmp_path):

@@ -22,7 +22,7 @@ from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_depth_exr, read_json, sha256_file
 
 MANIFEST = "dataset.json"
-FRAME_RE = re.compile(r"^(\d{6})\.exr$")
+FRAME_RE = re.compile(r"([0-9]{6})\.exr")  # full match, ASCII digits
 
 
 @dataclass(frozen=True)
@@ -109,7 +109,7 @@ def _list_trajectories(root: Path, scenes: list[str], problems: Problems) -> dic
     out = {}
     for scene in scenes:
         for depth_dir in sorted((root / scene).glob("*/depth")):
-            idx = sorted(int(m.group(1)) for p in depth_dir.iterdir() if (m := FRAME_RE.match(p.name)))
+            idx = sorted(int(m.group(1)) for p in depth_dir.iterdir() if (m := FRAME_RE.fullmatch(p.name)))
             if not idx:
                 continue
             if idx != list(range(len(idx))):

@@ -1,8 +1,15 @@
-"""A small self-contained HTML page for a score report: the paper's tables plus
-error images (prediction, ground truth, |AbsRel| map) of the worst frames.
+"""A small self-contained HTML page for a score report.
 
-Images are embedded as base64 PNGs, so the page is one file that opens in any browser.
-Per-frame AbsRel is recomputed here with the harness's own metric kernel.
+The default page is safe to publish: the report's aggregate tables and a few of the
+submission's own predictions (the first frame of each trajectory, picked without
+looking at the ground truth, coloured on their own scale, not aligned). It shows no
+image of the ground truth or of the error against it: a colour-mapped ground-truth
+or error map can be inverted back to the test depth, and a submitter who predicts
+chosen frames badly would choose which frames a "worst frames" panel shows.
+
+``private=True`` adds the worst frames by AbsRel with their ground-truth and
+|AbsRel| maps, for the dataset owner's own use; that page gives test ground truth away
+and says so at the top. Images are embedded as base64 PNGs (one file).
 """
 
 from __future__ import annotations
@@ -19,12 +26,14 @@ import numpy as np
 from panosuncg.bench.gt import load_ground_truth
 from panosuncg.bench.metrics import NAMES, image_metrics
 from panosuncg.bench.report import Report
-from panosuncg.bench.scoring import load_prediction
+from panosuncg.bench.scoring import load_prediction, size_limits
 from panosuncg.bench.submission import open_submission
 from panosuncg.bench.validate import FrameFile
 from panosuncg.fileio import read_depth_exr, write_text
 
-_FRAME = re.compile(r"^(?P<key>[^/]+/[^/]+)/depth/(?P<index>\d{6})\.(npy|exr)$")
+_FRAME = re.compile(r"(?P<key>[^/]+/[^/]+)/depth/(?P<index>[0-9]{6})\.(npy|exr)")  # full match, ASCII digits
+PRIVATE_BANNER = ("PRIVATE: this page shows ground-truth depth and error maps of the test set. "
+                  "They give the ground truth away; do not publish or share it with submitters.")
 
 
 def _layout(src, rel: str) -> str:
@@ -57,10 +66,11 @@ def worst_frames(report: Report, submission: str | os.PathLike, gt_root: str | o
     """
     opts = report.options
     gt = load_ground_truth(gt_root, report.dataset["split"])
+    max_bytes, max_entries = size_limits(gt)
     scored = []
-    with open_submission(submission, max_bytes=1 << 40, max_entries=1 << 24) as src:
+    with open_submission(submission, max_bytes=max_bytes, max_entries=max_entries) as src:
         for rel in sorted(src.files):
-            m = _FRAME.match(rel)
+            m = _FRAME.fullmatch(rel)
             if not m or m["key"] not in gt.trajectories:
                 continue
             t = gt.trajectories[m["key"]]
@@ -71,7 +81,7 @@ def worst_frames(report: Report, submission: str | os.PathLike, gt_root: str | o
     scored = [s for s in scored if np.isfinite(s[0])]
     scored.sort(key=lambda s: -s[0])
     out = []
-    with open_submission(submission, max_bytes=1 << 40, max_entries=1 << 24) as src:
+    with open_submission(submission, max_bytes=max_bytes, max_entries=max_entries) as src:
         for abs_rel, key, index, ratio in scored[:count]:
             t = gt.trajectories[key]
             rel = next(r for r in (f"{key}/depth/{index:06d}.npy", f"{key}/depth/{index:06d}.exr") if r in src.files)
@@ -86,21 +96,59 @@ def worst_frames(report: Report, submission: str | os.PathLike, gt_root: str | o
     return out
 
 
+def first_frames(report: Report, submission: str | os.PathLike, gt_root: str | os.PathLike, count: int = 6) -> list[dict]:
+    """The submission's own predictions of frame 0 of the first ``count`` trajectories.
+
+    Returns:
+        ``[{"key", "index", "pred" [H, W] as submitted (cubemaps as equirect)}, ...]``;
+        nothing here depends on the ground truth's pixels.
+    """
+    gt = load_ground_truth(gt_root, report.dataset["split"])
+    max_bytes, max_entries = size_limits(gt)
+    out = []
+    with open_submission(submission, max_bytes=max_bytes, max_entries=max_entries) as src:
+        for key, t in gt.trajectories.items():
+            if len(out) == count:
+                break
+            rel = next((r for r in (f"{key}/depth/000000.npy", f"{key}/depth/000000.exr") if r in src.files), None)
+            if rel is not None:
+                p = load_prediction(src, FrameFile(key, 0, rel, _layout(src, rel)), t.height, t.width)
+                out.append({"key": key, "index": 0, "pred": p})
+    return out
+
+
 def write_html(report: Report, out: str | os.PathLike, submission: str | os.PathLike | None = None,
-               gt_root: str | os.PathLike | None = None, worst: int = 6) -> Path:
-    """Write ``out`` (.html): the report's Markdown tables as HTML, plus, when the submission
-    and dataset are given and the report has depth, the ``worst`` frames' error images."""
+               gt_root: str | os.PathLike | None = None, worst: int = 6, *, private: bool = False) -> Path:
+    """Write ``out`` (.html): the report's Markdown tables as HTML and, when the submission
+    and dataset are given and the report has depth, images of up to ``worst`` frames.
+
+    Args:
+        private: False (default, publishable): the submission's own predictions only.
+            True: the worst frames with ground truth and |AbsRel| maps, under a banner
+            saying the page gives the test ground truth away.
+    """
     md = report.to_markdown()
     body = [f"<h1>{html.escape(report.method)}</h1>", _markdown_tables_to_html(md)]
-    if submission is not None and gt_root is not None and report.depth:
+    if private:
+        body.insert(0, f'<p style="background:#c00;color:#fff;padding:1em;font-weight:bold">{html.escape(PRIVATE_BANNER)}</p>')
+    if submission is not None and gt_root is not None and report.depth and private:
         frames = worst_frames(report, submission, gt_root, worst)
-        body.append(f"<h2>Worst {len(frames)} frames by AbsRel</h2>")
+        body.append(f"<h2>Worst {len(frames)} frames by AbsRel (private)</h2>")
         body.append("<table><tr><th>frame</th><th>AbsRel</th><th>prediction (aligned)</th><th>ground truth</th><th>|p - g| / g (0..0.5)</th></tr>")
         for f in frames:
             vmax = float(np.percentile(f["gt"][f["gt"] > 0], 99)) if (f["gt"] > 0).any() else 1.0
             imgs = [_colour(f["pred"], vmax, "turbo"), _colour(f["gt"], vmax, "turbo"), _colour(f["err"], 0.5, "magma")]
             cells = "".join(f'<td><img src="data:image/png;base64,{_png_b64(i)}"></td>' for i in imgs)
             body.append(f"<tr><td>{html.escape(f['key'])}/{f['index']:06d}</td><td>{f['abs_rel']:.3f}</td>{cells}</tr>")
+        body.append("</table>")
+    elif submission is not None and gt_root is not None and report.depth:
+        frames = first_frames(report, submission, gt_root, worst)
+        body.append(f"<h2>The submission's predictions: frame 0 of {len(frames)} trajectories</h2>")
+        body.append("<table><tr><th>frame</th><th>prediction (as submitted, own colour scale)</th></tr>")
+        for f in frames:
+            vmax = float(np.percentile(f["pred"], 99)) or 1.0
+            img = _png_b64(_colour(f["pred"], vmax, "turbo"))
+            body.append(f'<tr><td>{html.escape(f["key"])}/{f["index"]:06d}</td><td><img src="data:image/png;base64,{img}"></td></tr>')
         body.append("</table>")
     page = (
         "<!doctype html><html><head><meta charset='utf-8'><title>panosuncg score report</title>"
@@ -113,6 +161,15 @@ def write_html(report: Report, out: str | os.PathLike, submission: str | os.Path
     return out
 
 
+_CELL = re.compile(r"((?:\\.|[^|\\])*)\|")  # a table cell up to an unescaped "|"
+_ESCAPED = re.compile(r"\\(.)")
+
+
+def _md_text(s: str) -> str:
+    """Markdown inline text (as :func:`panosuncg.bench.report.md_escape` writes it) -> HTML text."""
+    return html.escape(_ESCAPED.sub(r"\1", s))
+
+
 def _markdown_tables_to_html(md: str) -> str:
     """Render the report's Markdown (headings, paragraphs, pipe tables) as plain HTML."""
     parts, table = [], []
@@ -120,7 +177,7 @@ def _markdown_tables_to_html(md: str) -> str:
     def flush() -> None:
         if table:
             rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-: ")]
-            cells = [[html.escape(c.strip().strip("*")) for c in r.strip().strip("|").split("|")] for r in rows]
+            cells = [[_md_text(c.strip().strip("*")) for c in _CELL.findall(r.strip().removeprefix("|"))] for r in rows]
             head = "".join(f"<th>{c}</th>" for c in cells[0])
             rest = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in cells[1:])
             parts.append(f"<table><tr>{head}</tr>{rest}</table>")
@@ -133,8 +190,8 @@ def _markdown_tables_to_html(md: str) -> str:
         flush()
         if line.startswith("#"):
             level = len(line) - len(line.lstrip("#"))
-            parts.append(f"<h{level + 1}>{html.escape(line.lstrip('#').strip())}</h{level + 1}>")
+            parts.append(f"<h{level + 1}>{_md_text(line.lstrip('#').strip())}</h{level + 1}>")
         elif line.strip():
-            parts.append(f"<p>{html.escape(line)}</p>")
+            parts.append(f"<p>{_md_text(line)}</p>")
     flush()
     return "\n".join(parts)

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import os
 
-from panosuncg.bench.report import TABLE1_COLUMNS, TABLE2_COLUMNS, Report, fmt, metric_direction
+from panosuncg.bench.report import (
+    TABLE1_COLUMNS,
+    TABLE2_COLUMNS,
+    Report,
+    fmt,
+    md_escape,
+    metric_direction,
+)
+from panosuncg.bench.submission import printable
 from panosuncg.errors import PanosuncgError
 
 
@@ -22,7 +30,7 @@ def rank(reports: list[Report], metric: str = "abs_rel") -> list[tuple[int | Non
     for r in reports[1:]:
         if (r.dataset["manifest_sha256"], r.dataset["split"]) != (ref["manifest_sha256"], ref["split"]):
             raise PanosuncgError(
-                f"report of {r.method!r} was scored on {r.dataset['split']} of dataset {r.dataset['manifest_sha256'][:12]}, "
+                f"report of {printable(r.method)!r} was scored on {r.dataset['split']} of dataset {r.dataset['manifest_sha256'][:12]}, "
                 f"not {ref['split']} of {ref['manifest_sha256'][:12]}; only reports of the same ground truth can be ranked"
             )
     have = [r for r in reports if r.metric(metric) is not None]
@@ -49,9 +57,9 @@ def leaderboard_markdown(reports: list[Report], metric: str = "abs_rel") -> str:
     ]
     for pos, r in ranked:
         m = r.metrics
-        cells = ["–" if pos is None else str(pos), r.method.replace("|", "\\|"), fmt(metric, m.get(metric))]
+        cells = ["–" if pos is None else str(pos), md_escape(r.method), fmt(metric, m.get(metric))]
         cells += [fmt(k, m.get(k)) for k, _ in cols]
-        cells.append(r.options.get("align", "–") if r.depth else "–")
+        cells.append(md_escape(str(r.options.get("align", "–"))) if r.depth else "–")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

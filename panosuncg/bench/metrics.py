@@ -89,8 +89,10 @@ def image_metrics(
         return np.full(len(NAMES), np.nan), math.nan
     ratio = _median(gt[valid]) / _median(pred[valid])
     p, g, invalid = ws.p, ws.g, np.logical_not(valid, out=ws.hit)
-    np.multiply(pred, np.float32(ratio if align == "median" else 1.0), out=p)
-    np.clip(p, np.float32(min_depth), np.float32(max_depth), out=p)
+    # Scale and clamp in float64: a ratio near 1e39 (a prediction of 1e-39) overflows float32.
+    np.multiply(pred, ratio if align == "median" else 1.0, out=ws.p64, dtype=np.float64)
+    np.clip(ws.p64, min_depth, max_depth, out=ws.p64)
+    np.copyto(p, ws.p64, casting="same_kind")
     np.copyto(p, np.float32(1.0), where=invalid)
     np.copyto(g, gt)
     np.copyto(g, np.float32(1.0), where=invalid)
@@ -132,7 +134,8 @@ class _Workspace(threading.local):
         if getattr(self, "shape", None) != (h, w):
             f32 = functools.partial(np.empty, dtype=np.float32)
             b = functools.partial(np.empty, dtype=np.bool_)
-            self.arrays = SimpleNamespace(valid=b((h, w)), hit=b((h, w)), p=f32((h, w)), g=f32((h, w)), r=f32((h, w)), terms=f32((6, h, w)))
+            self.arrays = SimpleNamespace(valid=b((h, w)), hit=b((h, w)), p=f32((h, w)), g=f32((h, w)), r=f32((h, w)),
+                                          terms=f32((6, h, w)), p64=np.empty((h, w)))
             self.shape = (h, w)
         return self.arrays
 

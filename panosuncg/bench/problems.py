@@ -23,8 +23,11 @@ class Problems:
     dropped: int = 0
 
     def add(self, path: str, message: str) -> None:
+        """Record one problem; non-printable characters (a newline in a file name) are escaped."""
+        from panosuncg.bench.submission import printable
+
         if len(self.items) < self.limit:
-            self.items.append(Problem(str(path), message))
+            self.items.append(Problem(printable(str(path)), printable(message)))
         else:
             self.dropped += 1
 

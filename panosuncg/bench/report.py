@@ -22,15 +22,16 @@ from __future__ import annotations
 
 import csv
 import io
-import json
+import math
 import os
+import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from panosuncg import __version__
 from panosuncg.bench.metrics import NAMES, higher_is_better
 from panosuncg.errors import PanosuncgError
-from panosuncg.fileio import read_json, write_json, write_text
+from panosuncg.fileio import json_text, read_json, write_text
 
 SCHEMA = 1
 POSE_NAMES = ("rpe_t", "rpe_t_rmse", "rpe_t_median", "rpe_r", "rpe_r_rmse", "rpe_r_median", "ate", "ate_mean", "ate_median")
@@ -50,6 +51,30 @@ POSE_EXTRA_COLUMNS = (
     ("rpe_r_rmse", "RPE-R RMSE"), ("rpe_r_median", "RPE-R median"), ("rpe_t_rmse", "RPE-T RMSE"),
     ("rpe_t_median", "RPE-T median"), ("ate", "ATE RMSE (m)"),
 )
+
+
+_MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|#!~&$])")  # what starts emphasis, code, links, HTML, cells, math
+
+
+def md_escape(text: str) -> str:
+    """``text`` as literal Markdown inline text: control characters (newlines) shown as
+    escapes, and the characters that open emphasis, code, links, HTML, entities, table
+    cells or math backslash-escaped (CommonMark), so a method name cannot add headings,
+    rows, links or HTML. Meant for text inside a table cell or after ``## ``."""
+    from panosuncg.bench.submission import printable
+
+    return _MD_SPECIAL.sub(r"\\\1", printable(text))
+
+
+def _finite(x):
+    """A copy of a JSON-ready value with non-finite floats as None (strict JSON has no NaN)."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    return x
 
 
 def metric_direction(name: str) -> str:
@@ -72,7 +97,7 @@ def md_table(columns: tuple[tuple[str, str], ...], rows: list[tuple[str, dict]],
         "|:--" + "|--:" * len(columns) + "|",
     ]
     for label, m in rows:
-        lines.append("| " + " | ".join([label.replace("|", "\\|")] + [fmt(k, m.get(k)) for k, _ in columns]) + " |")
+        lines.append("| " + " | ".join([md_escape(label)] + [fmt(k, m.get(k)) for k, _ in columns]) + " |")
     return "\n".join(lines)
 
 
@@ -105,15 +130,16 @@ class Report:
     # ------------------------------------------------------------ JSON
 
     def to_dict(self) -> dict:
-        d = asdict(self)
+        """JSON-ready dict; a non-finite value (none is expected) is written as null."""
+        d = _finite(asdict(self))
         return {"schema": d.pop("schema"), "harness": d.pop("harness"), **d}
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:
-        """The report as JSON text; also written atomically to ``path`` if given."""
-        d = self.to_dict()
+        """The report as strict JSON text; also written atomically to ``path`` if given."""
+        text = json_text(self.to_dict())
         if path is not None:
-            write_json(path, d)
-        return json.dumps(d, indent=2, sort_keys=True) + "\n"
+            write_text(path, text)
+        return text
 
     @classmethod
     def from_json(cls, path: str | os.PathLike) -> Report:
@@ -132,7 +158,7 @@ class Report:
         """Table 1 (depth) and Table 2 (pose) in the paper's layout, extras, per-scene rows."""
         ds, op = self.dataset, self.options
         out = [
-            f"## {self.method} — PanoSUNCG {ds['split']}",
+            f"## {md_escape(self.method)} — PanoSUNCG {ds['split']}",
             "",
             f"Dataset manifest sha256 `{ds['manifest_sha256']}`, {ds['trajectories']} trajectories, "
             f"{ds['frames']} frames; panosuncg {self.harness['version']}; depth scale {self.meta.get('depth_scale')}.",

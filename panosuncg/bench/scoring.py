@@ -24,7 +24,7 @@ from panosuncg.bench import metrics, pose
 from panosuncg.bench.gt import GroundTruth, load_ground_truth
 from panosuncg.bench.problems import MAX_PROBLEMS, Problems
 from panosuncg.bench.report import Report
-from panosuncg.bench.submission import Source, open_submission, read_array
+from panosuncg.bench.submission import Source, frame_max_bytes, open_submission, read_array
 from panosuncg.bench.validate import FrameFile, Plan, check_dtype, validate_submission
 from panosuncg.errors import PanosuncgError
 
@@ -41,6 +41,24 @@ def size_limits(gt: GroundTruth) -> tuple[int, int]:
     return int(frame_bytes * 1.1) + (64 << 20), gt.frames + 4 * len(gt.trajectories) + 1000
 
 
+BYTES_PER_PIXEL = 80
+"""Scoring memory per worker thread and ground-truth pixel: the file's bytes and decoded
+array (8), the ground truth (4), the metric workspace (46), the valid-pixel copies for the
+medians (8), a cubemap's conversion and slack."""
+
+
+def memory_bound(gt: GroundTruth, workers: int) -> int:
+    """Upper bound (bytes) of the memory scoring a submission against ``gt`` allocates above
+    the interpreter's baseline, whatever the submission holds: every read is capped first.
+
+    ``workers * BYTES_PER_PIXEL * H * W`` for the frames in flight (H x W the largest ground
+    truth), 4 KiB per allowed archive entry (zip directory, plan, per-frame results) and
+    64 MiB for capped small files (meta.json, poses.txt), thread stacks and allocator slack.
+    """
+    hw = max(t.height * t.width for t in gt.trajectories.values())
+    return workers * BYTES_PER_PIXEL * hw + 4096 * size_limits(gt)[1] + (64 << 20)
+
+
 def check_values(p: np.ndarray) -> str | None:
     """Why a predicted depth array is refused (NaN, inf, zero or negative), or None."""
     lo, hi = p.min(), p.max()
@@ -55,7 +73,8 @@ def check_values(p: np.ndarray) -> str | None:
 
 def load_prediction(src: Source, ff: FrameFile, height: int, width: int) -> np.ndarray:
     """Predicted equirect range [H, W] float32 for one frame (cubemaps converted, nearest)."""
-    p = read_array(src, ff.rel)
+    shape = (6, height // 2, height // 2) if ff.layout == "cube" else (height, width)
+    p = read_array(src, ff.rel, (shape,), frame_max_bytes(height, width))
     if reason := check_dtype(p.dtype):  # an EXR's pixel type is only known once read
         raise PanosuncgError(reason, src.display(ff.rel))
     if reason := check_values(p):
@@ -131,15 +150,19 @@ def _score_poses(gt: GroundTruth, plan: Plan, scale: bool, problems: Problems) -
         except PanosuncgError as exc:
             problems.add(exc.path or key, exc.message)
             continue
-        s = pose.lsq_scale(P, Q) if scale else 1.0
-        Ps = pose.scale_positions(P, s)
-        rt, rr = pose.rpe(Ps, Q) if len(P) > 1 else (np.zeros(0), np.zeros(0))
-        ate = pose.ate_errors(P, Q)
+        try:
+            s = pose.lsq_scale(P, Q) if scale else 1.0
+            Ps = pose.scale_positions(P, s)
+            rt, rr = pose.rpe(Ps, Q) if len(P) > 1 else (np.zeros(0), np.zeros(0))
+            ate = pose.ate_errors(P, Q)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            problems.add(key, f"poses cannot be aligned ({exc})")
+            continue
         all_t.append(rt)
         all_r.append(rr)
         all_ate.append(ate)
         per_traj[key] = {"pairs": len(rt), "scale": s, "metrics": _pose_metrics(rt, rr, ate)}
-    problems.raise_if_any("ground truth unusable")
+    problems.raise_if_any("poses unusable")
     rt, rr, ate = (np.concatenate(x) for x in (all_t, all_r, all_ate))
     return {"pairs": int(rt.size), "metrics": _pose_metrics(rt, rr, ate), "per_trajectory": per_traj}
 

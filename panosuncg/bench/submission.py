@@ -3,13 +3,20 @@
 Nothing is ever extracted: zip members are read straight from the archive after
 every entry name has been checked (no absolute paths, no ``..``, no links, no
 encryption, no duplicates, bounded entry count and expanded size). Directory
-submissions may not contain symbolic links. ``.npy`` files are parsed header
-first (never with pickle) so shape, dtype and truncation are known before any
-pixel is read.
+submissions may not contain symbolic links or hard-linked files: each file is
+opened component by component with ``O_NOFOLLOW``, refused when its link count is
+over one, and read from the descriptor that was checked. Every read is capped
+(:data:`META_MAX_BYTES`, :func:`panosuncg.bench.validate.poses_max_bytes`,
+:data:`OTHER_MAX_BYTES`, and a frame's expected size), so nothing a submitter sends
+is read into memory beyond what a valid submission needs. ``.npy`` files are parsed
+header first (never with pickle) and EXRs header first (one part, flat, ``Y`` only,
+the expected size) so shape, dtype and truncation are known before any pixel is
+decoded.
 """
 
 from __future__ import annotations
 
+import errno
 import io
 import os
 import re
@@ -22,13 +29,30 @@ from pathlib import Path
 from typing import BinaryIO, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from panosuncg.bench.problems import Problems
 from panosuncg.errors import PanosuncgError
 
 META = "meta.json"
+META_MAX_BYTES = 64 << 10
+"""Largest accepted ``meta.json`` (it is copied into the report)."""
+META_MAX_DEPTH = 8
+"""Deepest accepted nesting of objects and lists in ``meta.json``."""
+OTHER_MAX_BYTES = 1 << 20
+"""Largest accepted file that is neither a frame, ``poses.txt`` nor ``meta.json`` (never read)."""
+METHOD_MAX_CHARS = 200
 _DRIVE_RE = re.compile(r"^[A-Za-z]:")
+_O_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_O_FLAGS = os.O_RDONLY | getattr(os, "O_CLOEXEC", 0) | _O_NOFOLLOW
+
+
+def printable(s: str) -> str:
+    """``s`` with every non-printable character (newline, control, bidi, ...) escaped, so a
+    file name cannot forge lines or hide text in an error message."""
+    if s.isprintable():
+        return s
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in s)
 
 
 class Meta(BaseModel):
@@ -36,8 +60,15 @@ class Meta(BaseModel):
 
     model_config = ConfigDict(extra="allow")
 
-    method: str = Field(min_length=1)
+    method: str = Field(min_length=1, max_length=METHOD_MAX_CHARS)
     depth_scale: Literal["relative", "metric"]
+
+    @field_validator("method")
+    @classmethod
+    def _one_line(cls, v: str) -> str:
+        if not v.isprintable():
+            raise ValueError("must be one line of printable characters")
+        return v
 
 
 class Source:
@@ -53,9 +84,16 @@ class Source:
     def open(self, rel: str) -> BinaryIO:
         raise NotImplementedError
 
-    def read_bytes(self, rel: str) -> bytes:
-        with self.open(rel) as f:
-            return f.read()
+    def read_bytes(self, rel: str, limit: int) -> bytes:
+        """The file's bytes; PanosuncgError naming it when it holds more than ``limit``."""
+        try:
+            with self.open(rel) as f:
+                data = f.read(limit + 1)
+        except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+            raise PanosuncgError(f"unreadable ({_first_line(exc)})", self.display(rel)) from None
+        if len(data) > limit:
+            raise PanosuncgError(f"larger than the limit of {limit} bytes for this file", self.display(rel))
+        return data
 
     def close(self) -> None:
         pass
@@ -82,6 +120,8 @@ class DirSource(Source):
                 st = os.lstat(p)
                 if stat.S_ISLNK(st.st_mode):
                     problems.add(self.display(rel), "is a symbolic link (links could point outside the submission)")
+                elif stat.S_ISREG(st.st_mode) and st.st_nlink > 1:
+                    problems.add(self.display(rel), _HARD_LINK.format(st.st_nlink))
                 elif stat.S_ISREG(st.st_mode):
                     self.files[rel] = st.st_size
                 elif not stat.S_ISDIR(st.st_mode):
@@ -91,14 +131,34 @@ class DirSource(Source):
     def display(self, rel: str) -> str:
         return str(self.root / rel)
 
-    def path(self, rel: str) -> Path:
-        return self.root / rel
-
     def open(self, rel: str) -> BinaryIO:
+        """Open ``rel`` without following a link at any level; refuse anything but a regular
+        file with one link. The returned file is the one that was checked."""
+        fd = -1
         try:
-            return open(self.root / rel, "rb")
+            fd = os.open(self.root, _O_FLAGS | getattr(os, "O_DIRECTORY", 0))
+            for part in rel.split("/")[:-1]:
+                sub = os.open(part, _O_FLAGS | getattr(os, "O_DIRECTORY", 0), dir_fd=fd)
+                os.close(fd)
+                fd = sub
+            leaf = os.open(rel.rsplit("/", 1)[-1], _O_FLAGS | getattr(os, "O_NONBLOCK", 0), dir_fd=fd)
         except OSError as exc:
+            if exc.errno in (errno.ELOOP, errno.ENOTDIR):
+                raise PanosuncgError("is or lies below a symbolic link (links could point outside the submission)",
+                                     self.display(rel)) from None
             raise PanosuncgError(f"unreadable ({exc.strerror})", self.display(rel)) from None
+        finally:
+            if fd >= 0:
+                os.close(fd)
+        st = os.fstat(leaf)
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink > 1:
+            os.close(leaf)
+            why = _HARD_LINK.format(st.st_nlink) if stat.S_ISREG(st.st_mode) else "is not a regular file"
+            raise PanosuncgError(why, self.display(rel))
+        return os.fdopen(leaf, "rb")
+
+
+_HARD_LINK = "has {} hard links (a link could point at the ground truth); refused"
 
 
 def check_zip_entry(info: zipfile.ZipInfo) -> str | None:
@@ -123,6 +183,7 @@ class ZipSource(Source):
 
     def __init__(self, path: Path, problems: Problems, max_bytes: int, max_entries: int):
         self.label = str(path)
+        _check_zip_directory(path, max_bytes, max_entries)
         try:
             self.zf = zipfile.ZipFile(path)
             infos = self.zf.infolist()
@@ -159,15 +220,28 @@ class ZipSource(Source):
         except (KeyError, zipfile.BadZipFile, NotImplementedError, RuntimeError) as exc:
             raise PanosuncgError(f"unreadable archive entry ({exc})", self.display(rel)) from None
 
-    def read_bytes(self, rel: str) -> bytes:
-        try:
-            with self.open(rel) as f:
-                return f.read()
-        except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
-            raise PanosuncgError(f"corrupt archive entry ({exc})", self.display(rel)) from None
-
     def close(self) -> None:
         self.zf.close()
+
+
+def _check_zip_directory(path: Path, max_bytes: int, max_entries: int) -> None:
+    """Refuse an archive whose file or central directory is far too large before ``zipfile``
+    parses it (it keeps one object per entry in memory); the exact limits are checked on
+    the parsed entries."""
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            end = zipfile._EndRecData(f)  # the end-of-central-directory record, as zipfile reads it
+    except OSError as exc:
+        raise PanosuncgError(f"unreadable ({exc.strerror})", path) from None
+    if size > max_bytes:
+        raise PanosuncgError(f"archive is {size} bytes, over the limit of {max_bytes}", path)
+    if end is None:
+        raise PanosuncgError("not a readable zip archive (no end of central directory)", path)
+    entries, cd_size = end[zipfile._ECD_ENTRIES_TOTAL], end[zipfile._ECD_SIZE]
+    if entries > 4 * max_entries or cd_size > max_entries * 1024 + (1 << 20):  # the exact counts are checked after
+        raise PanosuncgError(f"archive directory lists {entries} entries in {cd_size} bytes, over the limit of "
+                             f"{max_entries} entries", path)
 
 
 def _common_prefix(files: dict[str, int]) -> str:
@@ -211,16 +285,37 @@ def read_meta(src: Source, problems: Problems) -> Meta | None:
         problems.add(src.display(META), "missing (needs {\"method\": str, \"depth_scale\": \"relative\"|\"metric\"})")
         return None
     try:
-        return Meta.model_validate(json.loads(src.read_bytes(META).decode("utf-8")))
+        data = json.loads(src.read_bytes(META, META_MAX_BYTES).decode("utf-8"), parse_constant=_no_constant)
+        if (depth := _nesting(data)) > META_MAX_DEPTH:
+            raise ValueError(f"nested {depth} levels deep, over the limit of {META_MAX_DEPTH}")
+        return Meta.model_validate(data)
     except PanosuncgError as exc:
         problems.add(exc.path or src.display(META), exc.message)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        problems.add(src.display(META), f"invalid JSON ({exc})")
     except ValidationError as exc:
         for e in exc.errors():
             loc = ".".join(str(x) for x in e["loc"]) or "(top level)"
             problems.add(src.display(META), f"{loc}: {e['msg']}")
+    except RecursionError:
+        problems.add(src.display(META), f"invalid JSON (nested too deeply; the limit is {META_MAX_DEPTH})")
+    except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError, a 5000-digit integer, NaN
+        problems.add(src.display(META), f"invalid JSON ({_first_line(exc)})")
     return None
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _nesting(x) -> int:
+    """Depth of nested lists/objects in parsed JSON (0 for a scalar), without recursion."""
+    deepest, stack = 0, [(x, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, dict | list):
+            deepest = max(deepest, d)
+            if d <= META_MAX_DEPTH:
+                stack.extend((c, d + 1) for c in (v.values() if isinstance(v, dict) else v))
+    return deepest
 
 
 # ---------------------------------------------------------------- arrays
@@ -268,16 +363,44 @@ def npy_header(f: BinaryIO, size: int) -> ArrayHeader:
     return ArrayHeader(tuple(int(s) for s in shape), dtype)
 
 
-def exr_header(f: BinaryIO | str) -> ArrayHeader:
-    """Size of an EXR's data window as an [H, W] header (the pixel type is checked on reading)."""
+def frame_max_bytes(height: int, width: int) -> int:
+    """Largest accepted depth file for a ground truth of [height, width]: the raw float32
+    pixels twice over (an incompressible EXR's overhead) plus 1 MiB of header."""
+    return 2 * height * width * 4 + (1 << 20)
+
+
+def exr_header(f: BinaryIO) -> ArrayHeader:
+    """Size of an EXR's data window as an [H, W] header, from the header alone.
+
+    Raises:
+        PanosuncgError (without a path) unless the file has exactly one part, flat
+        (scanline, or tiled with one level: no deep data, no mip/rip maps), holding
+        exactly one full-resolution channel "Y". Its pixel type is checked on reading.
+    """
     import OpenEXR
 
     try:
-        with OpenEXR.File(f, header_only=True) as exr:
-            lo, hi = exr.header()["dataWindow"]
+        with OpenEXR.File(f, header_only=True) as exr:  # the header's channel list lives only while open
+            parts = len(exr.parts)
+            h = exr.header(0) if parts else {}
+            kind = h.get("type", OpenEXR.scanlineimage)
+            levels = h["tiles"].mode if kind == OpenEXR.tiledimage else OpenEXR.ONE_LEVEL
+            chans = [(c.name, c.xSampling, c.ySampling) for c in h.get("channels", [])]
+            lo, hi = h.get("dataWindow", ((0, 0), (-1, -1)))
     except Exception as exc:  # noqa: BLE001 - OpenEXR raises bare RuntimeError
         raise PanosuncgError(f"unreadable EXR ({_first_line(exc)})") from None
-    return ArrayHeader((int(hi[1] - lo[1] + 1), int(hi[0] - lo[0] + 1)), np.dtype(np.float32))
+    if parts != 1:
+        raise PanosuncgError(f"EXR has {parts} parts, expected one (multi-part files are refused)")
+    if kind not in (OpenEXR.scanlineimage, OpenEXR.tiledimage):
+        raise PanosuncgError(f"EXR is a {getattr(kind, 'name', kind)} image, expected a flat scanline or tiled one")
+    if levels != OpenEXR.ONE_LEVEL:
+        raise PanosuncgError("tiled EXR with mip or rip map levels, expected one level")
+    names = sorted(printable(c[0]) for c in chans)
+    if "Y" not in names:
+        raise PanosuncgError(f"EXR has no 'Y' channel (has {names[:8]})")
+    if len(chans) != 1 or chans[0][1:] != (1, 1):
+        raise PanosuncgError(f"EXR has channels {names[:8]}, expected one full-resolution 'Y'")
+    return ArrayHeader((int(hi[1]) - int(lo[1]) + 1, int(hi[0]) - int(lo[0]) + 1), np.dtype(np.float32))
 
 
 def read_header(src: Source, rel: str) -> ArrayHeader:
@@ -286,38 +409,41 @@ def read_header(src: Source, rel: str) -> ArrayHeader:
         with src.open(rel) as f:
             if rel.endswith(".npy"):
                 return npy_header(f, src.files[rel])
-            return exr_header(str(src.path(rel)) if isinstance(src, DirSource) else f)
+            return exr_header(f)
     except PanosuncgError as exc:
         raise PanosuncgError(exc.message, exc.path or src.display(rel)) from None
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
-        raise PanosuncgError(f"unreadable ({exc})", src.display(rel)) from None
+        raise PanosuncgError(f"unreadable ({_first_line(exc)})", src.display(rel)) from None
 
 
-def read_array(src: Source, rel: str) -> np.ndarray:
-    """Pixels of the depth file ``rel`` as stored (no pickle; EXR channel "Y" must be FLOAT)."""
+def read_array(src: Source, rel: str, shapes: tuple[tuple[int, ...], ...], limit: int) -> np.ndarray:
+    """Pixels of the depth file ``rel`` as stored (no pickle; EXR channel "Y" must be FLOAT).
+
+    The file is read once (at most ``limit`` bytes), its header checked again against
+    ``shapes``, and the pixels decoded from those same bytes, so a file replaced after
+    validation is refused rather than decoded.
+    """
     try:
+        data = src.read_bytes(rel, limit)
+        header = npy_header(io.BytesIO(data), len(data)) if rel.endswith(".npy") else exr_header(io.BytesIO(data))
+        if header.shape not in shapes:
+            raise PanosuncgError(f"shape {header.shape}, expected {' or '.join(map(str, shapes))}")
         if rel.endswith(".npy"):
-            f = src.path(rel) if isinstance(src, DirSource) else io.BytesIO(src.read_bytes(rel))
             with _NPY_PARSE:
-                return np.load(f, allow_pickle=False)
-        return _read_exr_y(str(src.path(rel)) if isinstance(src, DirSource) else io.BytesIO(src.read_bytes(rel)))
+                return np.load(io.BytesIO(data), allow_pickle=False)
+        return _read_exr_y(io.BytesIO(data))
     except PanosuncgError as exc:
         raise PanosuncgError(exc.message, exc.path or src.display(rel)) from None
     except (ValueError, OSError, EOFError) as exc:
         raise PanosuncgError(f"unreadable ({_first_line(exc)})", src.display(rel)) from None
 
 
-def _read_exr_y(f) -> np.ndarray:
+def _read_exr_y(f: BinaryIO) -> np.ndarray:
     import OpenEXR
 
     try:
         with OpenEXR.File(f, separate_channels=True) as exr:
-            chans = exr.channels()
-            if "Y" not in chans:
-                raise PanosuncgError(f"EXR has no 'Y' channel (has {sorted(chans)})")
-            return chans["Y"].pixels
-    except PanosuncgError:
-        raise
+            return exr.channels()["Y"].pixels
     except Exception as exc:  # noqa: BLE001 - OpenEXR raises bare RuntimeError
         raise PanosuncgError(f"unreadable or truncated EXR ({_first_line(exc)})") from None
 

@@ -25,11 +25,30 @@ import numpy as np
 
 from panosuncg.bench.gt import GroundTruth
 from panosuncg.bench.problems import Problems
-from panosuncg.bench.submission import META, DirSource, Meta, Source, read_header, read_meta
+from panosuncg.bench.submission import (
+    META,
+    OTHER_MAX_BYTES,
+    Meta,
+    Source,
+    frame_max_bytes,
+    printable,
+    read_header,
+    read_meta,
+)
 from panosuncg.errors import PanosuncgError
 
-FRAME_RE = re.compile(r"^(\d{6})\.(npy|exr)$")
+FRAME_RE = re.compile(r"([0-9]{6})\.(npy|exr)")  # ASCII digits, matched against the whole name
 DTYPE = np.dtype(np.float32)
+MAX_TRANSLATION = 1e6
+"""Largest accepted camera position coordinate in a predicted ``poses.txt`` (metres)."""
+IGNORED_LISTED = 20
+"""How many ignored top-level files the report names."""
+
+
+def poses_max_bytes(frames: int) -> int:
+    """Largest accepted ``poses.txt`` for a trajectory of ``frames`` frames: 256 bytes a
+    pose plus 64 KiB of comments."""
+    return (64 << 10) + 256 * frames
 
 
 @dataclass(frozen=True)
@@ -74,19 +93,24 @@ def check_dtype(dtype: np.dtype) -> str | None:
     return f"dtype {dtype}, expected float32{hint}"
 
 
-def read_tum_source(src: Source, rel: str) -> tuple[np.ndarray, np.ndarray]:
-    """``read_tum`` for a file of a directory or zip submission; errors name the submission path."""
+def read_tum_source(src: Source, rel: str, frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """``read_tum`` for a file of a directory or zip submission, read once and capped at
+    :func:`poses_max_bytes`; positions beyond :data:`MAX_TRANSLATION` are refused. Errors
+    name the submission path."""
     from panosuncg.geometry import read_tum
 
     try:
-        if isinstance(src, DirSource):
-            return read_tum(src.path(rel))
+        data = src.read_bytes(rel, poses_max_bytes(frames))
         with tempfile.TemporaryDirectory(prefix="panosuncg-poses-") as tmp:
             path = Path(tmp) / "poses.txt"
-            path.write_bytes(src.read_bytes(rel))
-            return read_tum(path)
+            path.write_bytes(data)
+            stamps, T = read_tum(path)
     except PanosuncgError as exc:
         raise PanosuncgError(exc.message, src.display(rel)) from None
+    far = np.flatnonzero(np.abs(T[:, :3, 3]).max(axis=1) > MAX_TRANSLATION)
+    if far.size:
+        raise PanosuncgError(f"pose {far[0]} (0-based) is more than {MAX_TRANSLATION:g} m from the origin", src.display(rel))
+    return stamps, T
 
 
 def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Plan:
@@ -112,7 +136,9 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
         parts = rel.split("/")
         if len(parts) == 1:
             if rel != META:
-                ignored.append(rel)
+                ignored.append(printable(rel))
+                if src.files[rel] > OTHER_MAX_BYTES:
+                    problems.add(src.display(rel), f"{src.files[rel]} bytes, over the limit of {OTHER_MAX_BYTES} for a file that is not scored")
             continue
         scene = parts[0]
         if scene not in scenes:
@@ -131,7 +157,7 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
         if len(parts) == 3 and parts[2] == "poses.txt":
             pose_files[key] = rel
             continue
-        m = FRAME_RE.match(parts[3]) if len(parts) == 4 and parts[2] == "depth" else None
+        m = FRAME_RE.fullmatch(parts[3]) if len(parts) == 4 and parts[2] == "depth" else None
         if m is None:
             problems.add(src.display(rel), "unexpected file (a trajectory holds depth/NNNNNN.npy or .exr and poses.txt)")
             continue
@@ -158,6 +184,9 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
             shapes = expected_shapes(t.height, t.width)
             for index in sorted(have):
                 rel = f"{key}/depth/{have[index]}"
+                if rel.endswith(".exr") and src.files[rel] > frame_max_bytes(t.height, t.width):
+                    problems.add(src.display(rel), f"{src.files[rel]} bytes, over the limit of {frame_max_bytes(t.height, t.width)} for a {t.height}x{t.width} frame")
+                    continue
                 try:
                     header = read_header(src, rel)
                 except PanosuncgError as exc:
@@ -181,7 +210,7 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
                 problems.add(src.display(f"{key}/poses.txt"), "missing (the submission has poses for other trajectories)")
                 continue
             try:
-                stamps, T = read_tum_source(src, rel)
+                stamps, T = read_tum_source(src, rel, t.frames)
             except PanosuncgError as exc:
                 problems.add(exc.path, exc.message)
                 continue
@@ -196,4 +225,6 @@ def validate_submission(src: Source, gt: GroundTruth, problems: Problems) -> Pla
 
     if not has_depth and not pose_files and meta is not None:
         problems.add(src.label, "submission has neither depth maps (<scene>/<traj>/depth/NNNNNN.npy) nor poses (<scene>/<traj>/poses.txt)")
+    if len(ignored) > IGNORED_LISTED:
+        ignored = ignored[:IGNORED_LISTED] + [f"... and {len(ignored) - IGNORED_LISTED} more"]
     return Plan(meta, plan_frames, poses, ignored)

@@ -21,11 +21,18 @@ import click
 @click.option("--md", type=click.Path(path_type=Path), default=None, help="Markdown report (default: OUT with .md).")
 @click.option("--csv", "csv_path", type=click.Path(path_type=Path), default=None, help="CSV report (default: OUT with .csv).")
 @click.option("--html", "html_path", type=click.Path(path_type=Path), default=None,
-              help="Also write a one-file HTML page: the tables plus error images of the worst frames.")
-def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers, out, md, csv_path, html_path) -> None:
+              help="Also write a one-file HTML page safe to publish: the tables plus the submission's own predictions.")
+@click.option("--html-private", "html_private", is_flag=True,
+              help="PRIVATE USE ONLY: put the worst frames' ground-truth and error images on the --html page. "
+                   "They give the test set away; never publish that page.")
+def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers, out, md, csv_path, html_path,
+          html_private) -> None:
     """Validate SUBMISSION (directory or .zip) and score it against the dataset at --gt."""
     from panosuncg.bench import score as run_score
+    from panosuncg.errors import PanosuncgError
 
+    if html_private and html_path is None:
+        raise PanosuncgError("--html-private needs --html PATH")
     report = run_score(submission, gt, split, align=align, min_depth=min_depth, max_depth=max_depth,
                        seam_cols=seam_cols, workers=workers, progress=True)
     report.write(out, md, csv_path)
@@ -34,8 +41,8 @@ def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers
     if html_path is not None:
         from panosuncg.bench.html import write_html
 
-        write_html(report, html_path, submission, gt)
-        click.echo(f"wrote {html_path}", err=True)
+        write_html(report, html_path, submission, gt, private=html_private)
+        click.echo(f"wrote {html_path}" + (" (PRIVATE: it shows test ground truth; do not publish it)" if html_private else ""), err=True)
 
 
 @click.command("leaderboard")

@@ -23,7 +23,7 @@ EXT = {"rgb": "png", "depth": "exr", "normal": "exr", "semantic": "png", "instan
 REQUIRED_MODALITIES = ("rgb", "depth")
 CAMERAS = ("equirect", "cubemap")
 _SHA = re.compile(r"^[0-9a-f]{64}$")
-_FRAME = re.compile(r"^(\d{6})\.(png|exr)$")
+_FRAME = re.compile(r"([0-9]{6})\.(png|exr)")  # full match, ASCII digits
 
 
 def _fail(key: str, what: str, path: Path) -> PanosuncgError:
@@ -139,7 +139,7 @@ def list_frames(root: str | os.PathLike, scene: str, traj: str, modalities=REQUI
             names = os.listdir(tdir / mod)
         except FileNotFoundError:
             names = []
-        found[mod] = {int(m.group(1)) for m in map(_FRAME.match, names) if m and m.group(2) == EXT[mod]}
+        found[mod] = {int(m.group(1)) for m in map(_FRAME.fullmatch, names) if m and m.group(2) == EXT[mod]}
     every = set().union(*found.values())
     for mod in modalities:
         lacking = sorted(every - found[mod])
