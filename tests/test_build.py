@@ -172,7 +172,7 @@ def test_failed_task_is_retried_reported_and_resumable(reference, tmp_path, monk
     with pytest.raises(PanosuncgError, match=r"1 task\(s\) failed.*broken chunk.*--resume"):
         build(load_build_config(cfg_path), out, workers=0, resume=True)
     assert calls["flaky"] == 2
-    assert not (out / "dataset.json").exists()
+    assert manifest_bytes(out) == manifest_bytes(ref)  # a failed resume keeps the previous manifest
     assert (out / "scene_00004/traj_00/depth/000001.exr").exists()  # the other chunk finished
     assert not (out / "scene_00004/traj_00/depth/000002.exr").exists()
     monkeypatch.setattr(build_mod, "task_frames", real)

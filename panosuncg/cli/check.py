@@ -28,21 +28,29 @@ def _fmt(x) -> str:
 @click.option("--preview", type=click.Path(dir_okay=False), default=None, help="Write a PNG of the checked pairs here (keep it outside DATASET).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), default=None, help="Write the full report as JSON here.")
 @click.option("--workers", type=int, default=None, help="Threads for hashing and decoding (default: CPU count, at most 8).")
+@click.option("--expect", default=None, metavar="SHA256",
+              help="The published sha256 of dataset.json: fail unless the manifest is exactly that one.")
 def command(dataset: str, samples: int, max_ratio: float, min_consistent: float, min_height: int, preview: str | None,
-            json_path: str | None, workers: int | None) -> None:
+            json_path: str | None, workers: int | None, expect: str | None) -> None:
     """Validate a built dataset: files and sha256 against dataset.json, splits, poses,
     frame shapes and dtypes, and the geometric consistency of depth, poses and images.
 
     Prints a summary and exits 1 naming every problem found, 0 if the dataset is clean.
     """
+    import re
+
     from rich.console import Console
     from rich.table import Table
 
     from panosuncg.data.check import check_dataset
+    from panosuncg.errors import PanosuncgError
     from panosuncg.fileio import write_json
 
+    if expect is not None and not re.fullmatch(r"[0-9a-fA-F]{64}", expect.strip()):
+        raise PanosuncgError(f"--expect needs a sha256 hex digest (64 hex digits), got {expect!r}")
+
     report = check_dataset(dataset, samples=samples, max_ratio=max_ratio, min_consistent=min_consistent,
-                           min_height=min_height, preview=preview, workers=workers, progress=True)
+                           min_height=min_height, preview=preview, workers=workers, progress=True, expect=expect)
     console = Console(highlight=False)
     summary = Table(title=f"dataset {dataset}", show_header=False)
     for key, value in report.summary.items():

@@ -446,7 +446,7 @@ def _pair(root: Path, info: dict, files: list[str], T_src_tgt: np.ndarray, image
 
 def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 0.7, min_consistent: float = 0.5,
                   min_height: int = MIN_HEIGHT, preview: str | os.PathLike | None = None,
-                  workers: int | None = None, progress: bool = False) -> CheckReport:
+                  workers: int | None = None, progress: bool = False, expect: str | None = None) -> CheckReport:
     """Check a dataset directory (see module docstring).
 
     Args:
@@ -461,6 +461,8 @@ def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 
             pair was checked; its path is then ``report.summary["preview"]``.
         workers: threads for hashing and decoding (default: CPU count, at most 8).
         progress: show progress bars on stderr.
+        expect: the published sha256 of ``dataset.json``; a different manifest is a
+            problem (pins the dataset: an edited manifest cannot vouch for edited files).
     Returns:
         The report; ``report.ok`` is True when nothing is wrong.
     Raises:
@@ -471,6 +473,13 @@ def check_dataset(root: str | os.PathLike, samples: int = 8, max_ratio: float = 
         raise PanosuncgError("dataset directory not found", root)
     checker = _Checker(root, workers or min(8, os.cpu_count() or 1), progress)
     report = checker.report
+    if expect is not None:
+        if (root / MANIFEST).is_file():
+            digest = sha256_file(root / MANIFEST)
+            report.summary["manifest_sha256"] = digest
+            if digest != expect.strip().lower():
+                checker.problem(MANIFEST, f"sha256 {digest} is not the expected {expect.strip().lower()} "
+                                          "(the manifest is not the published one)")
     try:
         m = read_manifest(root)
     except PanosuncgError as exc:

@@ -11,9 +11,19 @@ sha256 of the files they own:
 The driver submits a scene's plan when its scene is done and its frame chunks when the
 plan is done, retries failed tasks (``compute.retries``), keeps going with the rest, and
 writes ``splits/`` and ``dataset.json`` (:mod:`panosuncg.render.manifest`) at the end.
-``--resume`` reruns the same graph: finished files are kept (and re-hashed), missing
-ones are made, and the manifest is identical to an uninterrupted build because every
-output is a pure function of the config (llvm_ad_rgb renders are bit-deterministic).
+``--resume`` reruns the same graph: finished files are kept, missing ones are made, and
+the manifest is identical to an uninterrupted build because every output is a pure
+function of the config (llvm_ad_rgb renders are bit-deterministic). Before it starts, a
+resume compares every file it already knows (the previous ``dataset.json`` and the
+journal of finished tasks, ``.build.journal``) with its recorded sha256: a changed or
+missing frame is deleted and rendered again, a changed scene or trajectory file makes
+its folder be made again, so a resume never re-signs altered data.
+
+Guards (:func:`estimate`, :func:`check_resources`, :func:`build_lock`, :func:`stop_on_signals`):
+the config's memory and disk needs are estimated and refused before anything is
+written; one build holds an exclusive lock on the output folder (a second build or
+``--resume`` into it is refused); SIGINT and SIGTERM stop the build within a frame,
+leaving only complete files (every write is atomic), and ``--resume`` finishes it.
 
 Execution: ``workers=0`` runs the tasks in this process (no Dask); otherwise an embedded
 ``LocalCluster`` of ``workers`` single-task processes whose Dr.Jit pools share the cores
@@ -23,13 +33,17 @@ worker must see ``out`` at the same path).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import json
 import os
 import resource
 import shutil
+import signal
 import time
 import uuid
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,6 +54,7 @@ from panosuncg.render.manifest import MANIFEST, make_manifest
 
 STATE = ".build.json"
 STAGING = ".staging"
+JOURNAL = ".build.journal"  # one JSON object {path: sha256} per finished task, appended by the driver
 
 
 # ---------------------------------------------------------------- worker side
@@ -278,6 +293,148 @@ def _make_runner(workers: int | None, scheduler: str | None, retries: int, threa
     return _DaskRunner(Client(cluster), retries, cluster), per
 
 
+# ---------------------------------------------------------------- guards
+
+RENDER_BYTES_PER_PIXEL = 600
+"""Peak memory of one render process per film pixel (Dr.Jit wavefronts, denoiser, frame
+buffers): 520 B/pixel measured at 256 and 512 rows, independent of spp (docs/threat-model.md)."""
+RENDER_BASE_BYTES = 512 << 20
+"""Memory of a render process before its first frame (interpreter, Mitsuba, the scene)."""
+FILE_BYTES_PER_PIXEL = {"rgb": 3, "depth": 4, "normal": 12, "semantic": 2, "instance": 2}
+"""Uncompressed bytes per pixel of each pass's file: an upper bound of what PNG/EXR store."""
+
+
+def estimate(cfg: BuildConfig) -> dict[str, int]:
+    """Upper estimates of a build's needs: ``{"frames", "memory_per_process", "disk"}`` (bytes)."""
+    h, w = cfg.render.settings().film_size
+    frames = cfg.scenes.count * cfg.trajectories.count * cfg.trajectory_config().frames
+    per_pixel = sum(FILE_BYTES_PER_PIXEL[m] for m in cfg.render.modalities) + 12 * cfg.render.rgb_exr
+    return {"frames": frames, "memory_per_process": RENDER_BASE_BYTES + RENDER_BYTES_PER_PIXEL * h * w,
+            "disk": frames * (per_pixel * h * w + 4096)}
+
+
+def _mib(n: float) -> str:
+    return f"{n / 2**30:.1f} GiB" if n >= 2**30 else f"{n / 2**20:.0f} MiB"
+
+
+def check_resources(cfg: BuildConfig, out: Path, processes: int, memory_limit: int | None, resume: bool) -> dict[str, int]:
+    """Refuse (PanosuncgError with the estimate) a build whose render processes would not fit
+    in this machine's memory (or ``memory_limit`` per worker), or whose files would not fit
+    on the disk holding ``out`` (not checked on resume: part of it is already there)."""
+    need = estimate(cfg)
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    room = memory_limit if memory_limit else total // max(1, processes)
+    if need["memory_per_process"] > room:
+        where = f"the {_mib(room)} memory limit of a worker" if memory_limit else (
+            f"this machine's {_mib(total)} memory" + (f" shared by {processes} workers" if processes > 1 else ""))
+        raise PanosuncgError(f"a {cfg.render.height}-row render needs about {_mib(need['memory_per_process'])} per process, "
+                             f"more than {where}; lower render.height", out)
+    if not resume:
+        probe = next(p for p in [out, *out.parents] if p.exists())
+        free = shutil.disk_usage(probe).free
+        if need["disk"] > free:
+            raise PanosuncgError(f"{need['frames']} frames need up to {_mib(need['disk'])} of disk, only {_mib(free)} "
+                                 f"is free at {probe}; lower the frame count or height", out)
+    return need
+
+
+@contextlib.contextmanager
+def build_lock(out: Path) -> Iterator[None]:
+    """Hold an exclusive ``flock`` on the output folder itself while building (no file is
+    left behind; the kernel drops the lock when the process dies, even by SIGKILL)."""
+    out.mkdir(parents=True, exist_ok=True)
+    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise PanosuncgError("another build (or --resume) is writing into this folder; wait for it or stop it", out) from None
+        yield
+    finally:
+        os.close(fd)
+
+
+class BuildInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived: the build stops; finished files stay for ``--resume``."""
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into :class:`BuildInterrupted` in this (main) thread.
+
+    Mitsuba installs its own C-level SIGINT handler when it is imported, which swallows
+    Ctrl-C; importing it first and then installing Python's handler restores Ctrl-C.
+    The previous handlers are put back on exit.
+    """
+    from panosuncg._mitsuba import mitsuba
+
+    mitsuba()  # imported (and its handler installed) before Python's handlers are put in place
+    def handler(signum, frame):
+        raise BuildInterrupted(f"stopped by {signal.Signals(signum).name}")
+
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
+def _known_hashes(out: Path) -> dict[str, str]:
+    """sha256 of every file a previous run of this build recorded: its ``dataset.json`` and
+    its journal (a torn last line of a killed run is ignored)."""
+    known: dict[str, str] = {}
+    if (out / MANIFEST).is_file():
+        files = read_json(out / MANIFEST).get("files")
+        if isinstance(files, dict):
+            known.update(files)
+    if (out / JOURNAL).is_file():
+        for line in (out / JOURNAL).read_text(encoding="utf-8", errors="replace").splitlines():
+            with contextlib.suppress(ValueError):
+                entry = json.loads(line)
+                if isinstance(entry, dict):
+                    known.update(entry)
+    return known
+
+
+def _verify_previous(out: Path) -> list[str]:
+    """Before a resume: remove what differs from the recorded hashes so it is made again.
+
+    A changed or missing frame file is deleted (its frame is rendered again); a changed or
+    missing scene or trajectory file removes the scene's or its trajectories' folder
+    (generated again, deterministically, and its frames rendered again). Returns the
+    paths found changed or missing.
+    """
+    bad = []
+    for rel, sha in sorted(_known_hashes(out).items()):
+        p = out / rel
+        if ".." in rel.split("/") or rel.startswith("/"):
+            continue
+        if not p.is_file() or sha256_file(p) != sha:
+            bad.append(rel)
+    for rel in bad:
+        parts = rel.split("/")
+        if parts[0] == "scenes" and len(parts) >= 3:
+            shutil.rmtree(out / "scenes" / parts[1], ignore_errors=True)
+        elif len(parts) == 4:  # <scene>/<traj>/<modality>/NNNNNN.ext
+            (out / rel).unlink(missing_ok=True)
+        elif len(parts) == 3:  # <scene>/<traj>/{trajectory.json, poses*.txt, ...}
+            shutil.rmtree(out / parts[0], ignore_errors=True)
+        else:  # splits/*.txt: rewritten by every run
+            (out / rel).unlink(missing_ok=True)
+    return bad
+
+
+def _journal(out: Path, files: dict[str, str]) -> None:
+    with open(out / JOURNAL, "a", encoding="utf-8") as f:
+        f.write(json.dumps(files, sort_keys=True) + "\n")
+
+
 # ---------------------------------------------------------------- driver
 
 
@@ -298,6 +455,7 @@ class BuildReport:
     failures: list[str] = field(default_factory=list)
     peak_rss_mib: dict[int, float] = field(default_factory=dict)  # per worker pid
     memory_limit_mib: float | None = None  # smallest worker limit (Dask runs), None if unlimited
+    remade: list[str] = field(default_factory=list)  # files a resume found changed or missing and made again
 
 
 def resolved_config(cfg: BuildConfig) -> dict:
@@ -319,9 +477,13 @@ def _changed_keys(then: dict, now: dict, prefix: str = "") -> list[str]:
     return out
 
 
-def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> None:
+def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> list[str]:
+    """Check the folder against the config; on resume, verify what is there (see
+    :func:`_verify_previous`, whose findings are returned). ``dataset.json`` is kept until
+    a finished build replaces it."""
     here = {"config": cfg.model_dump(mode="json"), "resolved": resolved_config(cfg)}
     state = out / STATE
+    changed: list[str] = []
     if out.exists() and any(out.iterdir()):
         src = state if state.exists() else out / MANIFEST
         if not src.exists():
@@ -334,13 +496,14 @@ def _prepare(out: Path, cfg: BuildConfig, resume: bool) -> None:
             raise PanosuncgError(f"--resume with a different config than the build was started with ({changed})", out)
         if prev.get("resolved") != here["resolved"]:
             raise PanosuncgError("--resume: the scene or trajectory presets changed since the build started", out)
+        changed = _verify_previous(out)
     out.mkdir(parents=True, exist_ok=True)
     shutil.rmtree(out / STAGING, ignore_errors=True)
     for tmp in out.rglob(".*.tmp*"):  # leftovers of writes killed mid-way
         if tmp.is_file():
             tmp.unlink()
     write_json(state, here)
-    (out / MANIFEST).unlink(missing_ok=True)  # present only once the build is complete
+    return changed
 
 
 def build(
@@ -369,12 +532,20 @@ def build(
         PanosuncgError: bad output folder, or tasks that failed after their retries
         (finished work stays on disk; run again with ``resume``).
     """
-    from panosuncg.scenes.classes import class_table
-
     out = Path(out).resolve()
     limit = _worker_memory_limit(memory_limit, workers, scheduler)
+    processes = 1 if scheduler is not None or workers == 0 else workers or default_workers()
+    check_resources(config, out, processes, limit, resume)
+    with build_lock(out), stop_on_signals():
+        return _build(config, out, resume, workers, scheduler, threads, on_progress, limit)
+
+
+def _build(config: BuildConfig, out: Path, resume: bool, workers: int | None, scheduler: str | None,
+           threads: int | None, on_progress: Callable[[int, int], None] | None, limit: int | None) -> BuildReport:
+    from panosuncg.scenes.classes import class_table
+
     t0 = time.perf_counter()
-    _prepare(out, config, resume)
+    changed = _prepare(out, config, resume)
     conf = config.model_dump(mode="json")
     splits = config.splits_map()
     split_of = {s: name for name, ids in splits.items() for s in ids}
@@ -384,7 +555,7 @@ def build(
         write_text(p, "".join(f"{s}\n" for s in ids))
         files[f"splits/{name}.txt"] = sha256_file(p)
 
-    report = BuildReport(out)
+    report = BuildReport(out, remade=changed)
     runner, per_task_threads = _make_runner(workers, scheduler, config.compute.retries, threads, limit)
     limits = runner.memory_limits()
     report.memory_limit_mib = min(limits) / 2**20 if limits else None
@@ -404,6 +575,7 @@ def build(
                 report.failures.append(f"{key}: {_describe_failure(err)}")
                 continue
             files.update(result["files"])
+            _journal(out, result["files"])
             pid = result["pid"]
             report.peak_rss_mib[pid] = max(report.peak_rss_mib.get(pid, 0.0), result["rss_mib"])
             kind, _, rest = key.partition("-")
@@ -438,5 +610,6 @@ def build(
                              list(config.render.modalities), files)
     write_json(out / MANIFEST, manifest)
     (out / STATE).unlink(missing_ok=True)
+    (out / JOURNAL).unlink(missing_ok=True)
     shutil.rmtree(out / STAGING, ignore_errors=True)
     return report

@@ -2,8 +2,10 @@
 
 Presets live in ``panosuncg/presets/build_<name>.toml`` (``tiny``, ``small``,
 ``panosuncg``). ``CONFIG`` on the command line is a preset name or a TOML path. Unknown
-keys, wrong types and impossible values raise one :class:`PanosuncgError` naming the
-file and the dotted key. Example::
+keys, wrong types (strictly: ``height = "64"`` or ``spp = 1e9`` is not an integer) and
+values outside the ranges below raise one :class:`PanosuncgError` naming the file and
+the dotted key; :func:`panosuncg.render.build.estimate` then checks memory and disk
+before anything is written. Example::
 
     name = "tiny"
     [scenes]            # scene i (0-based) has seed `seed + i` and id scene_{seed+i:05d}
@@ -33,12 +35,23 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, model_validator
 
 from panosuncg.errors import PanosuncgError
 from panosuncg.render.renderer import MODALITIES, RenderSettings
 
 PRESETS = ("tiny", "small", "panosuncg")
+
+# Upper limits of a build: far beyond any dataset this project makes, low enough that a
+# typo (an extra digit) is refused at once rather than after hours or by the OOM killer.
+MAX_HEIGHT = 8192
+MAX_SPP = 65536
+MAX_PATH_DEPTH = 1024
+MAX_SCENES = 100_000
+MAX_TRAJECTORIES = 1000
+MAX_FRAMES = 100_000
+MAX_NOISE_SCALE = 100.0
+Int = Annotated[int, Strict()]  # TOML integers only: no "64", no 64.0, no true
 
 
 class _Strict(BaseModel):
@@ -49,24 +62,24 @@ class ScenesSection(_Strict):
     """Which scenes: ``count`` scenes of a scene preset with seeds ``seed .. seed+count-1``."""
 
     preset: str = "studio"
-    count: Annotated[int, Field(ge=1)] = 1
-    seed: Annotated[int, Field(ge=0)] = 0
+    count: Annotated[Int, Field(ge=1, le=MAX_SCENES)] = 1
+    seed: Annotated[Int, Field(ge=0, lt=2**31)] = 0
     params: dict = Field(default_factory=dict, description="overrides of the preset's fields, by section")
 
 
 class SplitsSection(_Strict):
     """Scene counts per split (sum = scenes.count); assigned in scene order."""
 
-    train: Annotated[int, Field(ge=0)] = 1
-    val: Annotated[int, Field(ge=0)] = 0
-    test: Annotated[int, Field(ge=0)] = 0
+    train: Annotated[Int, Field(ge=0)] = 1
+    val: Annotated[Int, Field(ge=0)] = 0
+    test: Annotated[Int, Field(ge=0)] = 0
 
 
 class TrajectoriesSection(_Strict):
     """``count`` trajectories per scene; ``params`` are planner fields (TrajectoryConfig)."""
 
-    count: Annotated[int, Field(ge=1)] = 1
-    noise_scale: Annotated[float, Field(ge=0)] = 1.0
+    count: Annotated[Int, Field(ge=1, le=MAX_TRAJECTORIES)] = 1
+    noise_scale: Annotated[float, Strict(), Field(ge=0, le=MAX_NOISE_SCALE, allow_inf_nan=False)] = 1.0
     params: dict = Field(default_factory=dict)
 
 
@@ -76,16 +89,22 @@ _DEFAULT = RenderSettings()
 class RenderSection(_Strict):
     """Passes and quality; see :class:`panosuncg.render.renderer.RenderSettings`."""
 
-    height: Annotated[int, Field(ge=2, multiple_of=2)] = _DEFAULT.height
+    height: Annotated[Int, Field(ge=2, le=MAX_HEIGHT, multiple_of=2)] = _DEFAULT.height
     camera: Literal["equirect", "cubemap"] = "equirect"
-    spp: Annotated[int, Field(ge=1)] = _DEFAULT.spp
-    max_depth: Annotated[int, Field(ge=1)] = _DEFAULT.max_depth
-    rr_depth: Annotated[int, Field(ge=1)] = _DEFAULT.rr_depth
+    spp: Annotated[Int, Field(ge=1, le=MAX_SPP)] = _DEFAULT.spp
+    max_depth: Annotated[Int, Field(ge=1, le=MAX_PATH_DEPTH)] = _DEFAULT.max_depth
+    rr_depth: Annotated[Int, Field(ge=1, le=MAX_PATH_DEPTH)] = _DEFAULT.rr_depth
     light_sampling: Literal["grid", "uniform"] = _DEFAULT.light_sampling  # type: ignore[assignment]
-    denoise: bool = True
+    denoise: Annotated[bool, Strict()] = True
     denoise_quality: Literal["fast", "balanced", "high"] = _DEFAULT.denoise_quality  # type: ignore[assignment]
-    modalities: tuple[Literal[MODALITIES], ...] = MODALITIES  # type: ignore[valid-type]
-    rgb_exr: bool = False
+    modalities: Annotated[tuple[Literal[MODALITIES], ...], Field(min_length=1)] = MODALITIES  # type: ignore[valid-type]
+    rgb_exr: Annotated[bool, Strict()] = False
+
+    @model_validator(mode="after")
+    def _unique(self) -> RenderSection:
+        if len(set(self.modalities)) != len(self.modalities):
+            raise ValueError(f"modalities lists a pass twice: {list(self.modalities)}")
+        return self
 
     def settings(self) -> RenderSettings:
         return RenderSettings(**self.model_dump())
@@ -94,8 +113,8 @@ class RenderSection(_Strict):
 class ComputeSection(_Strict):
     """Task granularity and retries (they do not change the output)."""
 
-    chunk_frames: Annotated[int, Field(ge=1)] = 16
-    retries: Annotated[int, Field(ge=0)] = 2
+    chunk_frames: Annotated[Int, Field(ge=1, le=MAX_FRAMES)] = 16
+    retries: Annotated[Int, Field(ge=0, le=100)] = 2
 
 
 class BuildConfig(_Strict):
@@ -171,9 +190,14 @@ def config_from_dict(data: dict, source: str | os.PathLike | None = None) -> Bui
         raise PanosuncgError(_format_error(exc), source) from None
     try:
         cfg.scene_config()
-        cfg.trajectory_config()
+        frames = cfg.trajectory_config().frames
     except PanosuncgError as exc:
         raise PanosuncgError(exc.message, source) from None
+    if not isinstance(frames, int) or isinstance(frames, bool) or not 2 <= frames <= MAX_FRAMES:
+        raise PanosuncgError(f"invalid value for 'trajectories.params.frames': must be an integer in 2..{MAX_FRAMES}, "
+                             f"got {frames!r}", source)
+    if isinstance(cfg.trajectories.params.get("frames"), float):
+        raise PanosuncgError("invalid value for 'trajectories.params.frames': must be an integer, got a float", source)
     return cfg
 
 
@@ -185,9 +209,15 @@ def load_build_config(config: str | os.PathLike) -> BuildConfig:
     else:
         source = Path(config)
         try:
+            if source.stat().st_size > 1 << 20:
+                raise PanosuncgError("build config is over 1 MiB; not a config file", source)
             text = source.read_text(encoding="utf-8")
-        except (FileNotFoundError, IsADirectoryError):
+        except (FileNotFoundError, IsADirectoryError, NotADirectoryError):
             raise PanosuncgError(f"build config not found (presets: {', '.join(PRESETS)})", source) from None
+        except UnicodeDecodeError:
+            raise PanosuncgError("build config is not UTF-8 text (a binary file?)", source) from None
+        except OSError as exc:
+            raise PanosuncgError(f"unreadable build config ({exc.strerror})", source) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
