@@ -1,0 +1,129 @@
+"""Peak memory of scoring a valid submission and hostile ones (issue 24; docs/threat-model.md).
+
+Each case is scored in a fresh subprocess (``score(..., workers=W)``), which reports its
+peak resident memory (Linux VmHWM) after importing the harness and after scoring. The
+ground truth is synthetic (:mod:`panosuncg.bench.synthetic`), ``--height`` rows, 2
+test scenes x 2 trajectories x ``--frames`` frames. Hostile cases: a two-part EXR whose
+second part is 8192 x 8192 (256 MiB decoded, ~0.3 MB on disk); a zip holding a 63 MiB
+comment-only ``poses.txt``; a 50 MB ``meta.json``; a ``meta.json`` nested 30000 deep::
+
+    PYTHONPATH=$PWD .venv/bin/python bench/bench_score_memory.py --height 256 --frames 4
+
+Writes ``bench/results/score_memory.json`` (command, parameters, machine, commit, figures).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CHILD = """
+import json, sys
+from panosuncg.bench import score
+from panosuncg.bench.gt import load_ground_truth
+from panosuncg.bench.scoring import memory_bound
+from panosuncg.errors import PanosuncgError
+from panosuncg.render.build import peak_rss_mib
+sub, gt, workers = sys.argv[1], sys.argv[2], int(sys.argv[3])
+base = peak_rss_mib()
+try:
+    score(sub, gt, workers=workers)
+    outcome = "scored"
+except PanosuncgError as exc:
+    outcome = "rejected: " + str(exc).splitlines()[-1].strip()[-120:]
+print(json.dumps({"import_mib": base, "peak_mib": peak_rss_mib(), "outcome": outcome,
+                  "bound_above_baseline_mib": memory_bound(load_ground_truth(gt), workers) / 2**20}))
+"""
+
+
+def _multipart(path: Path, first: np.ndarray, big: int) -> None:
+    import OpenEXR
+
+    h0, w0 = first.shape
+
+    def part(a, name):
+        h, w = a.shape
+        return OpenEXR.Part({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+                             "dataWindow": ((0, 0), (w - 1, h - 1)), "displayWindow": ((0, 0), (w0 - 1, h0 - 1))},
+                            {"Y": a}, name=name)
+
+    OpenEXR.File([part(first, "depth"), part(np.zeros((big, big), np.float32), "bomb")]).write(str(path))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--height", type=int, default=256)
+    ap.add_argument("--frames", type=int, default=4)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+
+    from panosuncg.bench.synthetic import write_submission, write_synthetic_dataset
+
+    tmp = Path(tempfile.mkdtemp(prefix="score-memory-"))
+    try:
+        gt = tmp / "gt"
+        write_synthetic_dataset(gt, splits={"train": 0, "test": 2}, trajectories=2, frames=args.frames, height=args.height)
+        good = write_submission(gt, tmp / "good")
+        key = "scene_00000/traj_00"
+        cases = {"valid": good}
+        exr = tmp / "multipart"
+        shutil.copytree(good, exr)
+        f = exr / key / "depth" / "000001.npy"
+        _multipart(f.with_suffix(".exr"), np.load(f), 8192)
+        f.unlink()
+        cases["multipart_exr_8192"] = exr
+        z = tmp / "poses.zip"
+        with zipfile.ZipFile(z, "w", zipfile.ZIP_DEFLATED) as zf:
+            for p in sorted(good.rglob("*")):
+                rel = p.relative_to(good).as_posix()
+                if p.is_file() and rel != f"{key}/poses.txt":
+                    zf.write(p, rel)
+            zf.writestr(f"{key}/poses.txt", b"#" * (63 << 20))
+        cases["zip_poses_63MiB"] = z
+        meta = tmp / "meta50"
+        shutil.copytree(good, meta)
+        (meta / "meta.json").write_text(json.dumps({"method": "m", "depth_scale": "relative", "notes": "x" * 50_000_000}))
+        cases["meta_json_50MB"] = meta
+        deep = tmp / "deep"
+        shutil.copytree(good, deep)
+        (deep / "meta.json").write_text('{"method": "m", "depth_scale": "relative", "x": ' + "[" * 30000 + "]" * 30000 + "}")
+        cases["meta_json_nested_30000"] = deep
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        figures = {}
+        for name, path in cases.items():
+            out = subprocess.run([sys.executable, "-c", CHILD, str(path), str(gt), str(args.workers)],
+                                 capture_output=True, text=True, env=env, timeout=600)
+            if out.returncode:
+                raise SystemExit(out.stderr[-2000:])
+            figures[name] = json.loads(out.stdout.strip().splitlines()[-1])
+            print(name, figures[name])
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    record = {
+        "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        "parameters": vars(args),
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
+                    "note": "shared 2-core VM (other engineers' jobs running)"},
+        "commit": commit,
+        "figures": figures,
+    }
+    out = ROOT / "bench" / "results" / "score_memory.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
+    print("wrote", out)
+
+
+if __name__ == "__main__":
+    main()
