@@ -163,7 +163,7 @@ def task_frames(out: str, scene_id: str, traj_id: str, start: int, stop: int, ba
     poses = load_trajectory(traj_dir).T_wc
     renderer = get_renderer(out_p / "scenes" / scene_id, cfg.render.settings(), threads=threads)
     t0 = time.perf_counter()
-    hashes = render_frames(renderer, poses, traj_dir, range(start, stop), base_seed)
+    hashes = render_frames(renderer, poses, traj_dir, range(start, stop), base_seed, on_frame=lambda i: reassert_signals())
     prefix = f"{scene_id}/{traj_id}/"
     return {
         "files": {prefix + k: v for k, v in hashes.items()},
@@ -191,6 +191,7 @@ class _SerialRunner:
         return bool(self.queue)
 
     def next_done(self) -> tuple[str, object, BaseException | None]:
+        reassert_signals()
         key, fn, args = self.queue.popleft()
         err: BaseException | None = None
         for _ in range(self.retries + 1):
@@ -369,6 +370,8 @@ def stop_on_signals() -> Iterator[None]:
     from panosuncg._mitsuba import mitsuba
 
     mitsuba()  # imported (and its handler installed) before Python's handlers are put in place
+    global _STOP_HANDLER
+
     def handler(signum, frame):
         raise BuildInterrupted(f"stopped by {signal.Signals(signum).name}")
 
@@ -378,11 +381,28 @@ def stop_on_signals() -> Iterator[None]:
         yield
         return
     old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    _STOP_HANDLER = handler
     try:
         yield
     finally:
+        _STOP_HANDLER = None
         for sig, h in old.items():
             signal.signal(sig, h)
+
+
+_STOP_HANDLER: Callable | None = None
+
+
+def reassert_signals() -> None:
+    """Put :func:`stop_on_signals`' handlers back after each frame: a native library loaded
+    or first used during a render (LLVM, OIDN) can install its own SIGINT handler at the C
+    level, which Python's ``signal.getsignal`` does not show; without this, Ctrl-C was
+    intermittently swallowed in the full test suite."""
+    import threading
+
+    if _STOP_HANDLER is not None and threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _STOP_HANDLER)
 
 
 def _known_hashes(out: Path) -> dict[str, str]:
