@@ -121,29 +121,67 @@ def _start(cfg_path: Path, out: Path, *extra: str) -> subprocess.Popen:
                             env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_stops_the_build_and_resume_finishes_it(reference, tmp_path, sig):
-    cfg_path, ref = reference
-    out = tmp_path / "ds"
-    proc = _start(cfg_path, out, "--workers", "0")
+def _interrupt(proc: subprocess.Popen, sig: int, ready) -> float:
+    """Wait until ``ready()``, send ``sig``; returns how long the build took to exit."""
     try:
         deadline = time.monotonic() + 120
-        while not list(out.glob("scene_*/traj_*/rgb/*.png")):
-            assert proc.poll() is None, proc.stderr.read()
+        while not ready():
+            assert proc.poll() is None, f"build ended before it could be stopped: {proc.stderr.read()}"
             assert time.monotonic() < deadline
             time.sleep(0.05)
         proc.send_signal(sig)
         t0 = time.monotonic()
-        proc.wait(timeout=30)
-        stopped = time.monotonic() - t0
+        proc.wait(timeout=60)
+        return time.monotonic() - t0
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 130, proc.stderr.read()
-    assert stopped < 10
-    assert not (out / "dataset.json").exists()
-    assert not [p for p in out.rglob(".*.tmp*")]  # only complete files under their names
-    assert len(list(out.glob("scene_*/traj_*/depth/*.exr"))) < 8
-    build(load_build_config(cfg_path), out, workers=0, resume=True)
-    assert manifest_bytes(out) == manifest_bytes(ref)
+
+
+def test_signals_stop_the_build_with_and_without_workers_and_resume_finishes_it(reference, tmp_path):
+    """SIGINT stops an in-process build, SIGTERM a resumed one on a LocalCluster, each within
+    seconds and leaving only complete files; a frame altered in between (known from the
+    task journal, there is no dataset.json yet) is rendered again by the final resume."""
+    cfg_path, ref = reference
+    out = tmp_path / "ds"
+
+    def depth_frames() -> int:
+        return len(list(out.glob("scene_*/traj_*/depth/0*.exr")))
+
+    proc = _start(cfg_path, out, "--workers", "0")
+    stopped = _interrupt(proc, signal.SIGINT, lambda: depth_frames() >= 1)
+    assert proc.returncode == 130 and stopped < 10, (proc.returncode, stopped, proc.stderr.read())
+    first = depth_frames()
+    assert not (out / "dataset.json").exists() and first < 8
+    assert not list(out.rglob(".*.tmp*"))  # only complete files under their names
+
+    proc = _start(cfg_path, out, "--resume", "--workers", "1", "--threads", "1")
+    stopped = _interrupt(proc, signal.SIGTERM, lambda: depth_frames() > first)
+    assert proc.returncode == 130 and stopped < 20, (proc.returncode, stopped, proc.stderr.read())
+    assert not (out / "dataset.json").exists() and depth_frames() < 8
+    assert not list(out.rglob(".*.tmp*"))
+
+    done = sorted(out.glob("scene_*/traj_*/depth/0*.exr"))[0]
+    good = done.read_bytes()
+    done.write_bytes(sorted(ref.glob("scene_*/traj_*/depth/0*.exr"))[-1].read_bytes())  # altered, still valid
+    report = build(load_build_config(cfg_path), out, workers=0, resume=True)
+    assert done.relative_to(out).as_posix() in report.remade
+    assert done.read_bytes() == good and manifest_bytes(out) == manifest_bytes(ref)
+
+
+def test_cli_one_line_errors_and_expect(reference, tmp_path, capsys):
+    from panosuncg.cli import main
+
+    cfg_path, ref = reference
+    (tmp_path / "file").write_text("")
+    with pytest.raises(SystemExit) as exc:
+        main(["build", str(cfg_path), "--out", str(tmp_path / "file" / "ds"), "--workers", "0"])
+    assert exc.value.code == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith(f"error: {tmp_path / 'file' / 'ds'}: cannot use")
+    with pytest.raises(SystemExit) as exc:
+        main(["check", str(ref), "--samples", "0", "--expect", "0" * 64])
+    assert exc.value.code == 1 and "is not the expected" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["check", str(ref), "--samples", "0", "--expect", sha256_file(ref / "dataset.json")])
+    assert exc.value.code == 0

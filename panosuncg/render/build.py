@@ -14,10 +14,10 @@ writes ``splits/`` and ``dataset.json`` (:mod:`panosuncg.render.manifest`) at th
 ``--resume`` reruns the same graph: finished files are kept, missing ones are made, and
 the manifest is identical to an uninterrupted build because every output is a pure
 function of the config (llvm_ad_rgb renders are bit-deterministic). Before it starts, a
-resume compares every file it already knows (the previous ``dataset.json`` and the
-journal of finished tasks, ``.build.journal``) with its recorded sha256: a changed or
-missing frame is deleted and rendered again, a changed scene or trajectory file makes
-its folder be made again, so a resume never re-signs altered data.
+resume keeps only the files a previous run recorded (the previous ``dataset.json`` and
+the journal of finished tasks, ``.build.journal``) whose sha256 still matches: a changed,
+missing or unrecorded frame is deleted and rendered again, a changed scene or trajectory
+file makes its folder be made again, so a resume never re-signs altered data.
 
 Guards (:func:`estimate`, :func:`check_resources`, :func:`build_lock`, :func:`stop_on_signals`):
 the config's memory and disk needs are estimated and refused before anything is
@@ -343,8 +343,11 @@ def check_resources(cfg: BuildConfig, out: Path, processes: int, memory_limit: i
 def build_lock(out: Path) -> Iterator[None]:
     """Hold an exclusive ``flock`` on the output folder itself while building (no file is
     left behind; the kernel drops the lock when the process dies, even by SIGKILL)."""
-    out.mkdir(parents=True, exist_ok=True)
-    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError as exc:  # a parent is a file, no permission, ...
+        raise PanosuncgError(f"cannot use as the output folder ({exc.strerror or exc})", out) from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -423,19 +426,23 @@ def _known_hashes(out: Path) -> dict[str, str]:
 
 
 def _verify_previous(out: Path) -> list[str]:
-    """Before a resume: remove what differs from the recorded hashes so it is made again.
+    """Before a resume: remove what cannot be vouched for, so it is made again.
 
-    A changed or missing frame file is deleted (its frame is rendered again); a changed or
-    missing scene or trajectory file removes the scene's or its trajectories' folder
-    (generated again, deterministically, and its frames rendered again). Returns the
-    paths found changed or missing.
+    A file is kept only if a previous run recorded it (``dataset.json`` or the journal)
+    and its sha256 still matches. A changed, missing or unrecorded frame file (an
+    unrecorded one was written by a task that was stopped before it reported) is deleted
+    and its frame rendered again; a changed, missing or unrecorded scene or trajectory
+    file removes the scene's or its trajectories' folder (generated again,
+    deterministically). Returns the paths found changed, missing or unrecorded.
     """
-    bad = []
-    for rel, sha in sorted(_known_hashes(out).items()):
-        p = out / rel
-        if ".." in rel.split("/") or rel.startswith("/"):
-            continue
-        if not p.is_file() or sha256_file(p) != sha:
+    known = _known_hashes(out)
+    bad = [rel for rel, sha in sorted(known.items())
+           if not (".." in rel.split("/") or rel.startswith("/"))
+           and (not (out / rel).is_file() or sha256_file(out / rel) != sha)]
+    for p in sorted(out.rglob("*")):
+        rel = p.relative_to(out).as_posix()
+        hidden = any(part.startswith(".") for part in p.relative_to(out).parts)  # state, staging, temporaries
+        if p.is_file() and rel not in known and not hidden and not rel.startswith("splits/") and "/" in rel:
             bad.append(rel)
     for rel in bad:
         parts = rel.split("/")
@@ -447,7 +454,7 @@ def _verify_previous(out: Path) -> list[str]:
             shutil.rmtree(out / parts[0], ignore_errors=True)
         else:  # splits/*.txt: rewritten by every run
             (out / rel).unlink(missing_ok=True)
-    return bad
+    return sorted(set(bad))
 
 
 def _journal(out: Path, files: dict[str, str]) -> None:
