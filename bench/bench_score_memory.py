@@ -1,7 +1,9 @@
 """Peak memory of scoring a valid submission and hostile ones (issue 24; docs/threat-model.md).
 
 Each case is scored in a fresh subprocess (``score(..., workers=W)``), which reports its
-peak resident memory (Linux VmHWM) after importing the harness and after scoring. The
+peak resident memory (Linux VmHWM) after importing the harness (``import_mib``), after
+scoring the valid submission once to load every library (``warm_mib``: the bound of
+docs/threat-model.md is stated above this) and after scoring the case once more. The
 ground truth is synthetic (:mod:`panosuncg.bench.synthetic`), ``--height`` rows, 2
 test scenes x 2 trajectories x ``--frames`` frames. Hostile cases: a two-part EXR whose
 second part is 8192 x 8192 (256 MiB decoded, ~0.3 MB on disk); a zip holding a 63 MiB
@@ -35,14 +37,16 @@ from panosuncg.bench.gt import load_ground_truth
 from panosuncg.bench.scoring import memory_bound
 from panosuncg.errors import PanosuncgError
 from panosuncg.render.build import peak_rss_mib
-sub, gt, workers = sys.argv[1], sys.argv[2], int(sys.argv[3])
+sub, gt, good, workers = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
 base = peak_rss_mib()
+score(good, gt, workers=workers)  # the bound is stated above a warm interpreter: every library loaded
+warm = peak_rss_mib()
 try:
     score(sub, gt, workers=workers)
     outcome = "scored"
 except PanosuncgError as exc:
     outcome = "rejected: " + str(exc).splitlines()[-1].strip()[-120:]
-print(json.dumps({"import_mib": base, "peak_mib": peak_rss_mib(), "outcome": outcome,
+print(json.dumps({"import_mib": base, "warm_mib": warm, "peak_mib": peak_rss_mib(), "outcome": outcome,
                   "bound_above_baseline_mib": memory_bound(load_ground_truth(gt), workers) / 2**20}))
 """
 
@@ -102,7 +106,7 @@ def main() -> None:
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
         figures = {}
         for name, path in cases.items():
-            out = subprocess.run([sys.executable, "-c", CHILD, str(path), str(gt), str(args.workers)],
+            out = subprocess.run([sys.executable, "-c", CHILD, str(path), str(gt), str(good), str(args.workers)],
                                  capture_output=True, text=True, env=env, timeout=600)
             if out.returncode:
                 raise SystemExit(out.stderr[-2000:])
