@@ -61,7 +61,7 @@ def test_resources_are_estimated_and_refused_before_writing(tmp_path):
     assert not (tmp_path / "out").exists()
     many = config_from_dict({"scenes": {"count": 100000}, "splits": {"train": 100000}, "render": {"height": 2048},
                              "trajectories": {"count": 1000, "params": {"frames": 1000}}})
-    with pytest.raises(PanosuncgError, match=r"100000000000 frames need up to .* of disk"):
+    with pytest.raises(PanosuncgError, match=r"100000000000 frames need about .* of disk"):
         build(many, tmp_path / "out", workers=0)
     assert not (tmp_path / "out").exists()
 

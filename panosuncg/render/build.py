@@ -301,17 +301,20 @@ RENDER_BYTES_PER_PIXEL = 600
 buffers): 520 B/pixel measured at 256 and 512 rows, independent of spp (docs/threat-model.md)."""
 RENDER_BASE_BYTES = 512 << 20
 """Memory of a render process before its first frame (interpreter, Mitsuba, the scene)."""
-FILE_BYTES_PER_PIXEL = {"rgb": 3, "depth": 4, "normal": 12, "semantic": 2, "instance": 2}
-"""Uncompressed bytes per pixel of each pass's file: an upper bound of what PNG/EXR store."""
+FILE_BYTES_PER_PIXEL = {"rgb": 2.5, "depth": 2.5, "normal": 1.0, "semantic": 0.1, "instance": 0.1, "rgb_linear": 6.0}
+"""Bytes per pixel of each pass's file: twice what PNG / ZIP-EXR stored for 11 frames of
+two tiny rooms at 128 x 256 (1.21, 1.25, 0.27, 0.04, 0.04), for richer scenes; raw
+float32 RGB is 12, half for the linear EXR."""
 
 
 def estimate(cfg: BuildConfig) -> dict[str, int]:
-    """Upper estimates of a build's needs: ``{"frames", "memory_per_process", "disk"}`` (bytes)."""
+    """Estimates of a build's needs: ``{"frames", "memory_per_process", "disk"}`` (bytes; see the constants)."""
     h, w = cfg.render.settings().film_size
     frames = cfg.scenes.count * cfg.trajectories.count * cfg.trajectory_config().frames
-    per_pixel = sum(FILE_BYTES_PER_PIXEL[m] for m in cfg.render.modalities) + 12 * cfg.render.rgb_exr
+    per_pixel = sum(FILE_BYTES_PER_PIXEL[m] for m in cfg.render.modalities)
+    per_pixel += FILE_BYTES_PER_PIXEL["rgb_linear"] * (cfg.render.rgb_exr and "rgb" in cfg.render.modalities)
     return {"frames": frames, "memory_per_process": RENDER_BASE_BYTES + RENDER_BYTES_PER_PIXEL * h * w,
-            "disk": frames * (per_pixel * h * w + 4096)}
+            "disk": int(frames * (per_pixel * h * w + 4096))}
 
 
 def _mib(n: float) -> str:
@@ -334,7 +337,7 @@ def check_resources(cfg: BuildConfig, out: Path, processes: int, memory_limit: i
         probe = next(p for p in [out, *out.parents] if p.exists())
         free = shutil.disk_usage(probe).free
         if need["disk"] > free:
-            raise PanosuncgError(f"{need['frames']} frames need up to {_mib(need['disk'])} of disk, only {_mib(free)} "
+            raise PanosuncgError(f"{need['frames']} frames need about {_mib(need['disk'])} of disk, only {_mib(free)} "
                                  f"is free at {probe}; lower the frame count or height", out)
     return need
 
