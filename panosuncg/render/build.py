@@ -163,7 +163,7 @@ def task_frames(out: str, scene_id: str, traj_id: str, start: int, stop: int, ba
     poses = load_trajectory(traj_dir).T_wc
     renderer = get_renderer(out_p / "scenes" / scene_id, cfg.render.settings(), threads=threads)
     t0 = time.perf_counter()
-    hashes = render_frames(renderer, poses, traj_dir, range(start, stop), base_seed, on_frame=lambda i: reassert_signals())
+    hashes = render_frames(renderer, poses, traj_dir, range(start, stop), base_seed, on_frame=lambda i: check_stop())
     prefix = f"{scene_id}/{traj_id}/"
     return {
         "files": {prefix + k: v for k, v in hashes.items()},
@@ -191,14 +191,15 @@ class _SerialRunner:
         return bool(self.queue)
 
     def next_done(self) -> tuple[str, object, BaseException | None]:
-        reassert_signals()
         key, fn, args = self.queue.popleft()
         err: BaseException | None = None
         for _ in range(self.retries + 1):
+            check_stop()  # not a retry of a task that a stop signal broke
             try:
                 return key, fn(*args), None
             except Exception as exc:  # noqa: BLE001 - a failed task is reported, not fatal
                 err = exc
+        check_stop()
         return key, None, err
 
     def memory_limits(self) -> list[int]:
@@ -369,46 +370,44 @@ class BuildInterrupted(KeyboardInterrupt):
 def stop_on_signals() -> Iterator[None]:
     """Turn SIGINT and SIGTERM into :class:`BuildInterrupted` in this (main) thread.
 
-    Mitsuba installs its own C-level SIGINT handler when it is imported, which swallows
-    Ctrl-C; importing it first and then installing Python's handler restores Ctrl-C.
-    The previous handlers are put back on exit.
+    The handler raises at once and also records the request, and :func:`check_stop`
+    raises again at every frame and task boundary: a KeyboardInterrupt raised while
+    Mitsuba / Dr.Jit run Python code from C++ (the integrator, during ``mi.render``) can
+    be lost or turned into another error on its way out, which the runner then took for
+    a failed task and retried (Ctrl-C was ignored, the build ended with exit 0). Mitsuba
+    is imported first so that its import cannot replace the handlers. The previous
+    handlers are put back on exit.
     """
-    from panosuncg._mitsuba import mitsuba
-
-    mitsuba()  # imported (and its handler installed) before Python's handlers are put in place
-    global _STOP_HANDLER
-
-    def handler(signum, frame):
-        raise BuildInterrupted(f"stopped by {signal.Signals(signum).name}")
-
     import threading
+
+    from panosuncg._mitsuba import mitsuba
 
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    mitsuba()
+
+    def handler(signum, frame):
+        _STOP[0] = f"stopped by {signal.Signals(signum).name}"
+        raise BuildInterrupted(_STOP[0])
+
+    _STOP[0] = None
     old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    _STOP_HANDLER = handler
     try:
         yield
     finally:
-        _STOP_HANDLER = None
         for sig, h in old.items():
             signal.signal(sig, h)
+        _STOP[0] = None
 
 
-_STOP_HANDLER: Callable | None = None
+_STOP: list[str | None] = [None]  # why the build was asked to stop, set by the signal handler
 
 
-def reassert_signals() -> None:
-    """Put :func:`stop_on_signals`' handlers back after each frame: a native library loaded
-    or first used during a render (LLVM, OIDN) can install its own SIGINT handler at the C
-    level, which Python's ``signal.getsignal`` does not show; without this, Ctrl-C was
-    intermittently swallowed in the full test suite."""
-    import threading
-
-    if _STOP_HANDLER is not None and threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, _STOP_HANDLER)
+def check_stop() -> None:
+    """Raise :class:`BuildInterrupted` if a stop signal arrived (even if its exception was lost)."""
+    if _STOP[0] is not None:
+        raise BuildInterrupted(_STOP[0])
 
 
 def _known_hashes(out: Path) -> dict[str, str]:
@@ -601,6 +600,7 @@ def _build(config: BuildConfig, out: Path, resume: bool, workers: int | None, sc
             runner.submit(f"scene-{sid}", task_scene, str(out), sid, seed, conf)
         while runner:
             key, result, err = runner.next_done()
+            check_stop()
             if err is not None:
                 report.failures.append(f"{key}: {_describe_failure(err)}")
                 continue
