@@ -38,12 +38,17 @@ def _check_range(name: str, r: tuple[float, float]) -> None:
 class LayoutConfig(_Strict):
     """Floor plan. Ranges are ``[min, max]``, drawn uniformly per scene (rooms: per scene)."""
 
-    rooms: tuple[Annotated[int, Field(ge=1, le=6)], Annotated[int, Field(ge=1, le=6)]] = (2, 5)
+    rooms: tuple[Annotated[int, Field(ge=1, le=10)], Annotated[int, Field(ge=1, le=10)]] = (4, 10)
     room_types: list[RoomType] | None = Field(
-        default=None, min_length=1, max_length=6,
+        default=None, min_length=1, max_length=12,
         description="explicit room types (overrides `rooms`); first is the hub",
     )
     area_scale: tuple[PosFloat, PosFloat] = (0.9, 1.2)
+    floor_area: tuple[PosFloat, PosFloat] = Field(
+        default=(60.0, 200.0), description="total free floor [min, max] m^2 of homes (4+ rooms with a living room)",
+    )
+    corridor_width: tuple[Annotated[float, Field(ge=1.2, le=2.5)], Annotated[float, Field(ge=1.2, le=2.5)]] = (1.3, 1.7)
+    open_plan_probability: UnitFloat = 0.6
     ceiling_height: tuple[Annotated[float, Field(ge=2.3, le=4.0)], Annotated[float, Field(ge=2.3, le=4.0)]] = (2.4, 3.2)
     wall_thickness: tuple[Annotated[float, Field(ge=0.05, le=0.4)], Annotated[float, Field(ge=0.05, le=0.4)]] = (0.1, 0.2)
     door_width: tuple[Annotated[float, Field(ge=0.9, le=1.6)], Annotated[float, Field(ge=0.9, le=1.6)]] = (0.9, 1.05)
@@ -56,7 +61,7 @@ class LayoutConfig(_Strict):
     @model_validator(mode="after")
     def _ranges(self) -> LayoutConfig:
         for name in ("rooms", "area_scale", "ceiling_height", "wall_thickness", "door_width",
-                     "door_height", "windows_per_room"):
+                     "door_height", "windows_per_room", "corridor_width", "floor_area"):
             _check_range(name, getattr(self, name))
         return self
 

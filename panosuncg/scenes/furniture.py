@@ -20,10 +20,11 @@ from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry import box as box2
 
 from panosuncg.scenes.classes import CLASS_ID
-from panosuncg.scenes.geom import Mesh, box, concat, cylinder, ellipsoid, rotz, transform
+from panosuncg.scenes.geom import Mesh, concat, cylinder, rotz, transform
 from panosuncg.scenes.layout import Plan
 from panosuncg.scenes.materials import MaterialLibrary
 from panosuncg.scenes.model import Room, SceneObject, make_object
+from panosuncg.scenes.parts import BB, cushion, ellipsoid
 
 CORRIDOR_WIDTH = 1.05
 CENTRE_RADIUS = 0.45
@@ -36,14 +37,19 @@ class Item:
 
     cls: str
     parts: dict[str, list[Mesh]] = field(default_factory=dict)
+    _bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False, compare=False)
 
     def add(self, slot: str, mesh: Mesh) -> Item:
         self.parts.setdefault(slot, []).append(mesh)
+        self._bounds = None
         return self
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        v = np.concatenate([m[0] for ms in self.parts.values() for m in ms])
-        return v.min(0), v.max(0)
+        """Local bounding box (lo [3], hi [3]), cached until the next :meth:`add`."""
+        if self._bounds is None:
+            v = np.concatenate([m[0] for ms in self.parts.values() for m in ms])
+            self._bounds = (v.min(0), v.max(0))
+        return self._bounds
 
 
 @dataclass
@@ -58,8 +64,9 @@ class Placed:
     z1: float
 
 
-def B(x0, y0, z0, x1, y1, z1) -> Mesh:
-    return box((x0, y0, z0), (x1, y1, z1))
+def B(x0, y0, z0, x1, y1, z1, r: float = 0.006) -> Mesh:
+    """A part: a box with chamfered edges (``r`` metres, clipped for thin boards)."""
+    return BB(x0, y0, z0, x1, y1, z1, r)
 
 
 def _u(rng, a, b) -> float:
@@ -81,14 +88,14 @@ def bed(rng, frame_slot: str) -> Item:
             it.add(frame_slot, B(x - 0.035, y - 0.035, 0.0, x + 0.035, y + 0.035, 0.07))
     it.add(frame_slot, B(-w / 2 - 0.03, L / 2 - 0.06, 0.0, w / 2 + 0.03, L / 2, hb))
     top = fh + mh
-    it.add("bedding", B(-w / 2 + 0.02, -L / 2 + 0.02, fh, w / 2 - 0.02, L / 2 - 0.08, top))
+    it.add("bedding", B(-w / 2 + 0.02, -L / 2 + 0.02, fh, w / 2 - 0.02, L / 2 - 0.08, top, r=0.04))
     cover = _u(rng, 0.55, 0.75)
     it.add("fabric_a", B(-w / 2 - 0.01, -L / 2 + 0.005, fh + 0.06, w / 2 + 0.01, -L / 2 + cover * L, top + 0.03))
     n = 1 if w < 1.3 else 2
     pw = min(0.6, (w - 0.1) / n - 0.04)
     for k in range(n):
         cx = -w / 2 + (k + 0.5) * w / n
-        it.add("bedding", B(cx - pw / 2, L / 2 - 0.48, top, cx + pw / 2, L / 2 - 0.12, top + _u(rng, 0.1, 0.16)))
+        it.add("bedding", cushion(cx - pw / 2, L / 2 - 0.48, top, cx + pw / 2, L / 2 - 0.12, top + _u(rng, 0.1, 0.16)))
     return it
 
 
@@ -215,7 +222,7 @@ def sofa(rng, seats: int, slot: str, cls: str = "sofa", compact: bool = False) -
         it.add(slot, B(sx * w / 2 - (arm if sx > 0 else 0), -d / 2, sh - 0.12, sx * w / 2 + (arm if sx < 0 else 0), d / 2 - bt, ah))
     for k in range(seats):
         x0 = -w / 2 + arm + k * sw + 0.005
-        it.add(slot, B(x0, -d / 2 + 0.01, sh - 0.12, x0 + sw - 0.01, d / 2 - bt, sh))
+        it.add(slot, cushion(x0, -d / 2 + 0.01, sh - 0.12, x0 + sw - 0.01, d / 2 - bt, sh))
     for sx in (-1, 1):
         for sy in (-1, 1):
             x, y = sx * (w / 2 - 0.06), sy * (d / 2 - 0.06)
@@ -223,7 +230,7 @@ def sofa(rng, seats: int, slot: str, cls: str = "sofa", compact: bool = False) -
     if rng.random() < 0.7:
         for k in range(int(rng.integers(1, seats + 1))):
             x0 = -w / 2 + arm + (k + 0.15) * sw
-            it.add("fabric_b", B(x0, d / 2 - bt - 0.14, sh, x0 + 0.4, d / 2 - bt - 0.01, sh + 0.38))
+            it.add("fabric_b", cushion(x0, d / 2 - bt - 0.14, sh, x0 + 0.4, d / 2 - bt - 0.01, sh + 0.38))
     return it
 
 
@@ -390,7 +397,7 @@ def plant(rng, small: bool = False) -> Item:
         cz = ph + _u(rng, 0.25, 1.0) * height
         rad = _u(rng, 0.5, 1.0) * spread
         ctr = (_u(rng, -0.4, 0.4) * spread, _u(rng, -0.4, 0.4) * spread, cz)
-        it.add("leaves", ellipsoid(ctr, (rad, rad * _u(rng, 0.7, 1.0), min(rad * 1.2, height * 0.6))))
+        it.add("leaves", ellipsoid(ctr, (rad, rad * _u(rng, 0.7, 1.0), min(rad * 1.2, height * 0.6)), subdivisions=2))
     it.add("leaves", cylinder((0, 0), ph, ph + height * 0.6, 0.012, sections=6))
     return it
 
@@ -431,6 +438,113 @@ def clutter(rng) -> Item:
     return it
 
 
+def _rotx(mesh: Mesh, theta: float) -> Mesh:
+    c, s = np.cos(theta), np.sin(theta)
+    return transform(mesh, np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]), (0.0, 0.0, 0.0))
+
+
+def pendant(rng, ceiling: float, bottom: float) -> Item:
+    """A ceiling pendant: canopy, cord and shade with its bulb, hanging down to ``bottom`` (m)."""
+    r, sh = _u(rng, 0.14, 0.24), _u(rng, 0.16, 0.28)
+    top = ceiling - 0.002
+    it = Item("lamp").add("dark_metal", cylinder((0, 0), top - 0.025, top, 0.06, sections=16))
+    it.add("dark_metal", cylinder((0, 0), bottom + sh, top - 0.025, 0.005, sections=6))
+    slot = "lampshade" if rng.random() < 0.5 else str(rng.choice(["metal", "dark_metal", "white_paint"]))
+    it.add(slot, cylinder((0, 0), bottom, bottom + sh, r, r * _u(rng, 0.15, 0.4), sections=24))
+    it.add("ceramic", ellipsoid((0, 0, bottom + sh * 0.35), (0.045, 0.045, 0.06), subdivisions=2))
+    return it
+
+
+def kitchen_item(rng) -> Item:
+    """Worktop things: a kettle, storage jars, a cutting board or a fruit bowl."""
+    kind = int(rng.integers(4))
+    it = Item("clutter")
+    if kind == 0:
+        r = _u(rng, 0.07, 0.09)
+        slot = str(rng.choice(["metal", "plastic_white", "dark_metal"]))
+        it.add(slot, cylinder((0, 0), 0.0, 0.2, r, r * 0.8, sections=20))
+        it.add(slot, cylinder((0, 0), 0.2, 0.22, r * 0.5, r * 0.45, sections=16))
+        it.add("dark_metal", B(-0.012, r * 0.8, 0.05, 0.012, r * 0.8 + 0.06, 0.18))
+        it.add(slot, cylinder((-r - 0.02, 0), 0.08, 0.16, 0.012, 0.01, sections=8))
+    elif kind == 1:
+        for k in range(int(rng.integers(2, 4))):
+            h = _u(rng, 0.12, 0.22)
+            it.add("ceramic", cylinder((k * 0.12, 0), 0.0, h, 0.05, sections=16))
+            it.add("wood_light", cylinder((k * 0.12, 0), h, h + 0.025, 0.052, sections=16))
+    elif kind == 2:
+        w, d = _u(rng, 0.3, 0.45), _u(rng, 0.2, 0.3)
+        it.add("wood_light", B(-w / 2, -d / 2, 0.0, w / 2, d / 2, 0.02, r=0.004))
+    else:
+        r = _u(rng, 0.12, 0.16)
+        it.add("ceramic", cylinder((0, 0), 0.0, 0.08, r * 0.55, r, sections=24))
+        for _ in range(int(rng.integers(3, 6))):
+            a, q = _u(rng, 0, 2 * np.pi), _u(rng, 0.0, 0.5) * r
+            fr = _u(rng, 0.03, 0.04)
+            it.add(str(rng.choice(["leaves", "pot"])), ellipsoid((q * np.cos(a), q * np.sin(a), 0.08 + fr * 0.6), (fr, fr, fr)))
+    return it
+
+
+def bottles(rng) -> Item:
+    """Toiletries: a few bottles with caps."""
+    it = Item("clutter")
+    for k in range(int(rng.integers(2, 5))):
+        r, h = _u(rng, 0.025, 0.04), _u(rng, 0.1, 0.2)
+        x = k * 0.09
+        it.add(str(rng.choice(["plastic_white", "ceramic", "paint"])), cylinder((x, 0), 0.0, h, r, sections=14))
+        it.add("dark_metal" if rng.random() < 0.5 else "metal", cylinder((x, 0), h, h + 0.03, r * 0.45, sections=10))
+    return it
+
+
+def basket(rng) -> Item:
+    """A laundry or storage basket (a tapered tub with a rim)."""
+    r, h = _u(rng, 0.17, 0.26), _u(rng, 0.25, 0.5)
+    slot = str(rng.choice(["fabric_b", "cardboard", "wood_light"]))
+    it = Item("box").add(slot, cylinder((0, 0), 0.0, h, r * 0.85, r, sections=24))
+    it.add(slot, cylinder((0, 0), h, h + 0.02, r * 1.03, sections=24))
+    return it
+
+
+def pouf(rng) -> Item:
+    """A footstool cushion on the floor (seating: class chair)."""
+    w, h = _u(rng, 0.4, 0.6), _u(rng, 0.3, 0.42)
+    return Item("chair").add("fabric_b", cushion(-w / 2, -w / 2, 0.0, w / 2, w / 2, h, sections=3))
+
+
+def wall_clock(rng) -> Item:
+    """A round clock for the wall (its face towards local -y), with hands."""
+    r = _u(rng, 0.13, 0.2)
+    it = Item("clutter").add(str(rng.choice(["dark_metal", "wood_dark", "white_paint"])),
+                             _rotx(cylinder((0, 0), -0.02, 0.02, r, sections=32), np.pi / 2))
+    it.add("plastic_white", _rotx(cylinder((0, 0), -0.026, -0.02, r * 0.9, sections=32), np.pi / 2))
+    it.add("dark_metal", B(-0.004, -0.032, -0.004, 0.004, -0.026, r * 0.7, r=0.001))
+    it.add("dark_metal", B(-0.004, -0.032, -0.004, r * 0.5, -0.026, 0.004, r=0.001))
+    return it
+
+
+def coat_hooks(rng) -> Item:
+    """A wall board with hooks (its front towards local -y)."""
+    w = _u(rng, 0.5, 1.0)
+    slot = _wood(rng) if rng.random() < 0.7 else "white_paint"
+    it = Item("clutter").add(slot, B(-w / 2, -0.022, 0.0, w / 2, 0.0, 0.1, r=0.004))
+    n = int(rng.integers(3, 6))
+    for x in np.linspace(-w / 2 + 0.08, w / 2 - 0.08, n):
+        it.add("metal", B(x - 0.008, -0.07, 0.04, x + 0.008, -0.022, 0.056, r=0.003))
+        it.add("metal", B(x - 0.008, -0.07, 0.056, x + 0.008, -0.055, 0.09, r=0.003))
+    return it
+
+
+def laptop(rng) -> Item:
+    """An open laptop: base and a screen lid leaning back."""
+    w, d = _u(rng, 0.3, 0.36), _u(rng, 0.21, 0.25)
+    it = Item("clutter").add("dark_metal", B(-w / 2, -d / 2, 0.0, w / 2, d / 2, 0.018, r=0.004))
+    lid = concat([B(-w / 2, -0.004, 0.0, w / 2, 0.004, d, r=0.002)])
+    scr = B(-w / 2 + 0.015, -0.006, 0.015, w / 2 - 0.015, -0.004, d - 0.015, r=0.0)
+    tilt = -0.3
+    for slot, m in (("dark_metal", lid), ("screen", scr)):
+        it.add(slot, transform(_rotx(m, tilt), np.eye(3), (0.0, d / 2 - 0.01, 0.018)))
+    return it
+
+
 def table_lamp(rng) -> Item:
     r, ph = _u(rng, 0.1, 0.17), _u(rng, 0.22, 0.38)
     base = str(rng.choice(["metal", "ceramic", "dark_metal"]))
@@ -459,7 +573,8 @@ class RoomFurnisher:
     """Places items in one room; collects the SceneObjects it creates."""
 
     def __init__(self, plan: Plan, room: Room, lib: MaterialLibrary, rng: np.random.Generator,
-                 next_instance: int, density: float, clutter_level: float, max_objects: int):
+                 next_instance: int, density: float, clutter_level: float, max_objects: int,
+                 fixtures: list[Polygon] = ()):
         self.plan, self.room, self.lib, self.rng = plan, room, lib, rng
         self.instance = next_instance
         self.density, self.clutter_level, self.max_objects = density, clutter_level, max_objects
@@ -468,10 +583,10 @@ class RoomFurnisher:
         self.objects: list[SceneObject] = []
         self.placed: list[Placed] = []
         self.n_items = 0
-        self.occ: list[tuple[Polygon, float, float]] = []
+        self.occ: list[tuple[Polygon, float, float, bool]] = []  # footprint, z range, soft (a route)
         self.rugs: list[tuple[Polygon, float]] = []
         self.walls = self._wall_segments()
-        self._keepouts()
+        self._keepouts(fixtures)
 
     # -- geometry of the room
     def _wall_segments(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
@@ -484,8 +599,8 @@ class RoomFurnisher:
                 segs.append((p, e, np.array([-e[1], e[0]]), L))
         return segs
 
-    def _keepouts(self) -> None:
-        """Door approaches and window reveals (the routes to the centre come later)."""
+    def _keepouts(self, fixtures) -> None:
+        """Door approaches, window reveals and ceiling fixtures (the routes to the centre come later)."""
         t = self.plan.wall_thickness
         self.door_fronts: list[np.ndarray] = []
         for d in self.plan.doors:
@@ -499,7 +614,7 @@ class RoomFurnisher:
             hw = d.width / 2 + 0.14  # the casing and a hand's width
             face = c + n * (t / 2 - 0.01)
             zone = Polygon([face - a * hw, face + a * hw, face + a * hw + n * 1.2, face - a * hw + n * 1.2])
-            self.occ.append((zone, 0.0 if d.rooms[1] >= 0 else 0.02, 2.4))
+            self.occ.append((zone, 0.01 if d.rooms[1] >= 0 else 0.02, 2.4, False))  # rugs (< 1 cm) may pass
             self.door_fronts.append(c + n * (t / 2 + 0.6))
         for w in self.plan.windows:
             if w.room != self.room.index:
@@ -509,7 +624,9 @@ class RoomFurnisher:
             face = np.asarray(w.center) + n * (t / 2 - 0.01)
             hw = w.width / 2 + 0.1
             zone = Polygon([face - a * hw, face + a * hw, face + a * hw + n * 0.14, face - a * hw + n * 0.14])
-            self.occ.append((zone, w.sill - 0.07, w.top + 0.1))
+            self.occ.append((zone, w.sill - 0.07, w.top + 0.1, False))
+        for fp in fixtures:
+            self.occ.append((fp, self.room.ceiling_height - 0.05, self.room.ceiling_height + 0.1, False))
 
     def open_routes(self, res: float = 0.05) -> bool:
         """Fix the room's free centre and reserve a corridor from every door to it.
@@ -559,9 +676,9 @@ class RoomFurnisher:
             pts = np.column_stack([xs[path[:, 1]], ys[path[:, 0]]])
             line = LineString(np.vstack([front, pts])) if len(pts) > 1 else LineString([front, centre])
             routes.append(line.simplify(0.02).buffer(CORRIDOR_WIDTH / 2))
-        self.occ.append((Point(centre).buffer(CENTRE_RADIUS), 0.02, 2.4))
+        self.occ.append((Point(centre).buffer(CENTRE_RADIUS), 0.02, 2.4, True))
         for r in routes:
-            self.occ.append((r, 0.02, 2.4))
+            self.occ.append((r, 0.02, 2.4, True))
         self.room.centre = (float(centre[0]), float(centre[1]))
         return True
 
@@ -574,12 +691,14 @@ class RoomFurnisher:
         del self.occ[no:], self.rugs[nr:], self.placed[npl:], self.objects[nob:]
 
     # -- validity and commit
-    def _fits(self, fp: Polygon, z0: float, z1: float, inside: Placed | None = None) -> bool:
+    def _fits(self, fp: Polygon, z0: float, z1: float, inside: Placed | None = None, flat: bool = False) -> bool:
+        """Free floor and no overlap; ``flat`` (wall-hung, a few cm proud) items may enter the routes."""
         if not self.safe.contains(fp):
             return False
         grown = fp.buffer(GAP, join_style="mitre")
         skip = None if inside is None else inside.footprint
-        return not any(a < z1 and z0 < b and poly is not skip and grown.intersects(poly) for poly, a, b in self.occ)
+        return not any(a < z1 and z0 < b and poly is not skip and not (soft and flat) and grown.intersects(poly)
+                       for poly, a, b, soft in self.occ)
 
     def _pose(self, item: Item, R: np.ndarray, origin: np.ndarray):
         lo, hi = item.bounds()
@@ -588,7 +707,7 @@ class RoomFurnisher:
         return fp, origin[2] + lo[2], origin[2] + hi[2]
 
     def try_place(self, item: Item, R: np.ndarray, origin: np.ndarray, on_floor: bool = True,
-                  inside: Placed | None = None) -> Placed | None:
+                  inside: Placed | None = None, flat: bool = False) -> Placed | None:
         """Place ``item`` at pose (R, origin) if it fits; floor items are lifted onto rugs.
 
         ``inside``: a placed item that this one nests in by construction (books in
@@ -602,10 +721,10 @@ class RoomFurnisher:
             lift = max((top for poly, top in self.rugs if poly.intersects(fp)), default=0.0)
             origin[2] += lift
             z0, z1 = z0 + lift, z1 + lift
-        if not self._fits(fp, z0, z1, inside):
+        if not self._fits(fp, z0, z1, inside, flat):
             return None
         p = Placed(item, R, origin, fp, z0, z1)
-        self.occ.append((fp, z0, z1))
+        self.occ.append((fp, z0, z1, False))
         if item.cls == "rug":
             self.rugs.append((fp, z1 + 0.0005))
         self.placed.append(p)
@@ -633,7 +752,7 @@ class RoomFurnisher:
         return R, np.array([origin2[0], origin2[1], z])
 
     def on_wall(self, item: Item, tries: int = 30, gap: float = 0.015, z: float = 0.0,
-                segs=None, corner: bool = False, on_floor: bool = True, then=None) -> Placed | None:
+                segs=None, corner: bool = False, on_floor: bool = True, then=None, flat: bool = False) -> Placed | None:
         """Back against a wall, at a random position along a random wall (longer walls likelier).
 
         ``then(placed) -> bool`` places dependent items (a TV on its stand); if it returns
@@ -656,7 +775,7 @@ class RoomFurnisher:
                 s = self.rng.uniform(width / 2 + 0.01, L - width / 2 - 0.01)
             R, origin = self._wall_pose(item, seg, s, gap, z)
             cp = self.checkpoint()
-            placed = self.try_place(item, R, origin, on_floor=on_floor)
+            placed = self.try_place(item, R, origin, on_floor=on_floor, flat=flat)
             if placed is not None:
                 if then is None or then(placed):
                     return placed
@@ -742,7 +861,7 @@ def _pictures(f: RoomFurnisher, count: int, prefer=None) -> None:
         lo, hi = it.bounds()
         z = float(f.rng.uniform(1.45, 1.7)) - (hi[2] - lo[2]) / 2
         segs = prefer if prefer and k == 0 else None
-        f.on_wall(it, tries=20, gap=0.006, z=z, segs=segs, on_floor=False)
+        f.on_wall(it, tries=20, gap=0.006, z=z, segs=segs, on_floor=False, flat=True)
 
 
 def _clutter_on(f: RoomFurnisher, support: Placed | None, count: int) -> None:
@@ -751,6 +870,45 @@ def _clutter_on(f: RoomFurnisher, support: Placed | None, count: int) -> None:
     for _ in range(count):
         item = plant(f.rng, small=True) if f.rng.random() < 0.25 else clutter(f.rng)
         f.on_top(item, support)
+
+
+def _kitchen_clutter_on(f: RoomFurnisher, support: Placed | None, count: int) -> None:
+    if support is None:
+        return
+    for _ in range(count):
+        f.on_top(kitchen_item(f.rng) if f.rng.random() < 0.75 else clutter(f.rng), support)
+
+
+def _floor_things(f: RoomFurnisher, count: int, kinds=("basket", "box", "pouf", "plant")) -> None:
+    """Small things on the floor: baskets and boxes by the walls, poufs in the open, plants in corners."""
+    for _ in range(count):
+        kind = kinds[int(f.rng.integers(len(kinds)))]
+        if kind == "basket":
+            f.on_wall(basket(f.rng), corner=f.rng.random() < 0.5, gap=0.03, tries=12)
+        elif kind == "box":
+            f.on_wall(box_stack(f.rng), corner=True, tries=12)
+        elif kind == "pouf":
+            f.free(pouf(f.rng), tries=12)
+        else:
+            f.on_wall(plant(f.rng), corner=True, gap=0.05, tries=12)
+
+
+def _clock(f: RoomFurnisher) -> None:
+    it = wall_clock(f.rng)
+    f.on_wall(it, tries=15, gap=0.006, z=float(f.rng.uniform(1.8, 2.05)), on_floor=False, flat=True)
+
+
+def _pendant_over(f: RoomFurnisher, t: Placed | None) -> None:
+    """A pendant lamp centred over a (dining) table."""
+    if t is None:
+        return
+    lo, hi = t.item.bounds()
+    centre = t.origin + t.R @ np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0])
+    bottom = t.z1 + float(f.rng.uniform(0.6, 0.8))
+    if f.room.ceiling_height - bottom < 0.45:
+        return
+    f.try_place(pendant(f.rng, f.room.ceiling_height, bottom), np.eye(3), np.array([centre[0], centre[1], 0.0]),
+                on_floor=False)
 
 
 def _shelf(f: RoomFurnisher, slot: str) -> None:
@@ -799,6 +957,8 @@ def _desk_group(f: RoomFurnisher, monitors: int) -> None:
         f.on_top(monitor(rng), d, where="back")
     if f.chance(0.5):
         f.on_top(table_lamp(rng), d)
+    if monitors == 0 or f.chance(0.3):
+        f.on_top(laptop(rng), d)
     _clutter_on(f, d, int(rng.integers(0, 3) * f.clutter_level))
 
 
@@ -827,7 +987,9 @@ def _chairs_around(f: RoomFurnisher, t: Placed, min_chairs: int) -> bool:
 
 def _dining_group(f: RoomFurnisher) -> None:
     t = f.free(table(f.rng, "dining", _wood(f.rng)), tries=40, then=lambda p: _chairs_around(f, p, 2))
-    _clutter_on(f, t, int(f.rng.integers(0, 3) * f.clutter_level))
+    if f.chance(0.7):
+        _pendant_over(f, t)
+    _kitchen_clutter_on(f, t, int(f.rng.integers(1, 3) * f.clutter_level))
 
 
 def _kitchen_run(f: RoomFurnisher, segs=None, max_modules: int = 6) -> Placed | None:
@@ -852,7 +1014,7 @@ def _kitchen_run(f: RoomFurnisher, segs=None, max_modules: int = 6) -> Placed | 
                 ub = cabinet_box(rng, modules * 0.6, 0.34, min(0.75, f.room.ceiling_height - base - 0.1),
                                  "paint", legs=False, base=base)
                 f.try_place(ub, c.R, c.origin + c.R @ np.array([0.0, 0.3 - 0.17, 0.0]), on_floor=False)
-            _clutter_on(f, c, int(rng.integers(0, 3) * f.clutter_level))
+            _kitchen_clutter_on(f, c, int(rng.integers(2, 6) * f.clutter_level))
             return c
     return None
 
@@ -871,7 +1033,10 @@ def _kitchen_rest(f: RoomFurnisher, ctx: dict) -> None:
         _dining_group(f)
     if f.chance(0.3):
         f.on_wall(plant(f.rng), corner=True, gap=0.05)
-    _pictures(f, int(f.rng.random() < 0.4))
+    if f.chance(0.4):
+        _clock(f)
+    _floor_things(f, int(f.rng.integers(0, 2) * f.clutter_level), kinds=("basket", "box", "plant"))
+    _pictures(f, int(f.rng.random() < 0.4) + int(f.room.area > 14))
 
 
 def _living_anchor(f: RoomFurnisher, ctx: dict) -> None:
@@ -900,7 +1065,7 @@ def _living_rest(f: RoomFurnisher, ctx: dict) -> None:
     rng = f.rng
     s = ctx.get("sofa")
     if s is not None:
-        _clutter_on(f, ctx.get("coffee"), int(rng.integers(0, 3) * f.clutter_level))
+        _clutter_on(f, ctx.get("coffee"), int(rng.integers(1, 4) * f.clutter_level))
         if f.chance(0.4):
             f.beside(table(rng, "side", _wood(rng)), s, int(rng.choice([-1, 1])))
         _pictures(f, 1, prefer=_segments_facing(f, -s.R[:2, 1]))
@@ -939,6 +1104,9 @@ def _living_rest(f: RoomFurnisher, ctx: dict) -> None:
         _desk_group(f, monitors=1)
     if f.chance(0.15):
         f.on_wall(box_stack(rng), corner=True)
+    if f.chance(0.3):
+        _clock(f)
+    _floor_things(f, int(rng.integers(1, 4) * f.clutter_level))
 
 
 def _bedroom_rest(f: RoomFurnisher, ctx: dict) -> None:
@@ -962,7 +1130,10 @@ def _bedroom_rest(f: RoomFurnisher, ctx: dict) -> None:
         f.free(sofa(rng, 1, "fabric_b", cls="chair"))
     if f.chance(0.3):
         f.on_wall(box_stack(rng), corner=True)
-    _pictures(f, int(rng.integers(0, 2)))
+    if f.chance(0.2):
+        _clock(f)
+    _floor_things(f, int(rng.integers(1, 3) * f.clutter_level), kinds=("basket", "box", "pouf", "plant"))
+    _pictures(f, int(rng.integers(0, 2)) + int(f.room.area > 13))
 
 
 def _bathroom_anchor(f: RoomFurnisher, ctx: dict) -> None:
@@ -974,8 +1145,15 @@ def _bathroom_rest(f: RoomFurnisher, ctx: dict) -> None:
     rng = f.rng
     f.on_wall(toilet(rng), tries=40, gap=0.02)
     sk = sink(rng, 0.6)
-    f.on_wall(cabinet(rng, "vanity", "white_paint" if rng.random() < 0.5 else _wood(rng)), tries=40,
-              then=lambda p: f.on_top(sk, p, where="back") is not None)
+    vanity = f.on_wall(cabinet(rng, "vanity", "white_paint" if rng.random() < 0.5 else _wood(rng)), tries=40,
+                       then=lambda p: f.on_top(sk, p, where="back") is not None)
+    for _ in range(int(rng.integers(1, 3) * f.clutter_level)):
+        if vanity is not None:
+            f.on_top(bottles(rng), vanity)
+    if f.chance(0.6):
+        f.on_wall(basket(rng), corner=True, gap=0.03, tries=15)
+    if f.chance(0.5):
+        _pictures(f, 1)
     if f.chance(0.3):
         f.on_wall(cabinet(rng, "tall", "white_paint"), corner=True)
     if f.chance(0.6):
@@ -1004,6 +1182,9 @@ def _office_rest(f: RoomFurnisher, ctx: dict) -> None:
         f.free(rug(rng))
     if f.chance(0.3):
         f.on_wall(floor_lamp(rng), corner=True, gap=0.1)
+    if f.chance(0.4):
+        _clock(f)
+    _floor_things(f, int(rng.integers(0, 3) * f.clutter_level), kinds=("basket", "box", "plant"))
     _pictures(f, int(rng.integers(1, 3)))
 
 
@@ -1013,13 +1194,19 @@ def _corridor_rest(f: RoomFurnisher, ctx: dict) -> None:
         _clutter_on(f, f.on_wall(cabinet(rng, "shoe", _wood(rng))), int(rng.integers(0, 3) * f.clutter_level))
     if f.chance(0.5):
         f.on_wall(plant(rng), corner=True, gap=0.05)
-    if f.chance(0.6):
+    if f.chance(0.8):
         x0, y0, x1, y1 = f.inner.bounds
         L, W = max(x1 - x0, y1 - y0), min(x1 - x0, y1 - y0)
-        f.free(rug(rng, w=min(L - 0.6, rng.uniform(1.5, 3.0)), d=min(W - 0.3, rng.uniform(0.6, 0.9)), slot="rug_b"))
+        f.free(rug(rng, w=min(L - 0.6, rng.uniform(1.5, 3.5)), d=min(W - 0.3, rng.uniform(0.6, 0.9)), slot="rug_b"),
+               tries=40)
     if f.chance(0.2):
         f.on_wall(box_stack(rng), corner=True)
-    _pictures(f, int(rng.integers(1, 4)))
+    if f.chance(0.4):
+        _clock(f)
+    if f.chance(0.8):
+        f.on_wall(coat_hooks(rng), tries=20, gap=0.006, z=float(rng.uniform(1.6, 1.75)), on_floor=False, flat=True)
+    _floor_things(f, int(rng.integers(0, 2) * f.clutter_level), kinds=("basket", "plant"))
+    _pictures(f, int(rng.integers(2, 5)) + int(f.room.area > 10))
 
 
 def _nothing(f: RoomFurnisher, ctx: dict) -> None:

@@ -1,11 +1,15 @@
-"""Apartment floor plans: rooms, doors and windows (2-D), and the structure meshes.
+"""Floor plans: rooms, doors and windows (2-D), and the structure meshes.
 
-Rooms tile a rectangular footprint by recursive slicing (a treemap of target areas,
-so proportions stay room-like); rooms at a footprint corner may lose a rectangular
-notch and become L-shaped. Doors follow a minimum spanning tree of the adjacency
-graph, weighted so that rooms open onto the living room or the corridor, plus
-optional extra doors: every room is reachable on foot. Walls are centred on room
-boundaries, extruded with manifold3d, and cut by door and window boxes.
+Homes (4+ rooms with a living room) follow the plan of real flats: a corridor spine
+with the bedrooms, bathrooms and offices on both sides, each with a door onto it,
+opening at one end into a living block that holds the living room and the kitchen
+(open-plan: joined by a wide opening). Without a corridor (4 rooms), the private
+rooms sit in a row along the living room. Room sizes come from per-type ranges of
+real homes and the total floor area is held to ``LayoutConfig.floor_area``.
+Smaller programs (1-3 rooms, the CI presets) tile a rectangle by recursive slicing
+(a treemap of target areas). Rooms may become L-shaped (a notch or a corner block
+given to a neighbour). Walls are centred on room boundaries, extruded with
+manifold3d, and cut by door and window boxes; see ``docs/design/scenes.md``.
 """
 
 from __future__ import annotations
@@ -32,6 +36,12 @@ AREA = {"living_room": (15.0, 26.0), "bedroom": (9.5, 15.0), "kitchen": (7.5, 12
 MIN_SIDE = {"bathroom": 2.0, "corridor": 1.4}
 MAX_ASPECT = {"corridor": 4.0}
 HUBS = ("living_room", "corridor")
+# Centreline areas (m^2) of the rooms of homes; bathrooms and corridors get theirs from widths.
+HOME_AREA = {"living_room": (20.0, 46.0), "master": (13.0, 20.0), "bedroom": (9.5, 15.0),
+             "kitchen": (8.0, 16.0), "office": (7.5, 12.0)}
+HOME_WIDTH = {"bathroom": (1.8, 2.5), "bedroom": (2.7, 5.5), "office": (2.4, 4.5), "kitchen": (2.5, 4.5)}
+SIDE_DEPTH = (3.3, 4.6)  # depth of the rows of private rooms (m)
+OPEN_WIDTH = 1.6  # openings wider than this are open plan: no casing, no leaf
 SNAP = 0.05
 L_ARM = 1.9  # minimum width of each arm of an L-shaped room
 
@@ -61,6 +71,20 @@ def room_types(rng: np.random.Generator, n: int) -> list[str]:
     rest = ["kitchen" if types[1] == "bedroom" else "bedroom", "bathroom",
             str(rng.choice(["office", "bedroom", "corridor"])), str(rng.choice(["corridor", "office", "bedroom"]))]
     return types + rest[: n - 2]
+
+
+def home_types(rng: np.random.Generator, n: int) -> list[str]:
+    """A home program of ``n >= 4`` rooms: living room, kitchen, a bedroom and a bathroom,
+    from 5 rooms a corridor, then bedrooms, offices (at most 2) and a second bathroom."""
+    types = ["living_room", "kitchen", "bedroom", "bathroom"]
+    if n >= 5:
+        types.insert(2, "corridor")
+    while len(types) < n:
+        pick = str(rng.choice(["bedroom", "bedroom", "office", "bathroom"]))
+        if (pick == "bathroom" and types.count("bathroom") >= 2) or (pick == "office" and types.count("office") >= 2):
+            pick = "bedroom"
+        types.append(pick)
+    return types
 
 
 def _snap(x: float) -> float:
@@ -131,9 +155,11 @@ def _opening_on(seg, width: float, margin: float, rng) -> tuple[tuple[float, flo
 def generate_plan(rng: np.random.Generator, cfg: LayoutConfig) -> Plan:
     """Draw a floor plan; raises PanosuncgError if the parameters admit none."""
     n = int(rng.integers(cfg.rooms[0], cfg.rooms[1] + 1))
-    types = list(cfg.room_types) if cfg.room_types else room_types(rng, n)
+    types = list(cfg.room_types) if cfg.room_types else (room_types(rng, n) if n <= 3 else home_types(rng, n))
     t = _snap(rng.uniform(*cfg.wall_thickness) / 2) * 2 or cfg.wall_thickness[0]
     height = round(float(rng.uniform(*cfg.ceiling_height)), 3)
+    if len(types) >= 4 and "living_room" in types:
+        return _home_plan(rng, cfg, types, t, height)
     for _attempt in range(200):
         scale = rng.uniform(*cfg.area_scale)
         areas = [rng.uniform(*AREA[ty]) * scale for ty in types]
@@ -151,6 +177,194 @@ def generate_plan(rng: np.random.Generator, cfg: LayoutConfig) -> Plan:
         if plan is not None:
             return plan
     raise PanosuncgError(f"no floor plan found for room types {types}; relax layout parameters")
+
+
+def _home_plan(rng, cfg: LayoutConfig, types, t, height) -> Plan:
+    """A home: corridor spine (or, without a corridor, a row along the living room) and a
+    living block, redrawn until the free floor is within ``cfg.floor_area``."""
+    boost = 1.0
+    lo, hi = cfg.floor_area
+    for _attempt in range(80):
+        scale = rng.uniform(*cfg.area_scale) * boost
+        boxes = _spine(rng, cfg, types, scale) if "corridor" in types else _two_band(rng, types, scale)
+        if boxes is None:
+            continue
+        polys = [orient(box(*b), 1.0) for b in boxes]
+        polys = _transfer(rng, cfg, types, polys, fixed=("bathroom", "corridor"))
+        plan = _connect_home(rng, cfg, types, polys, t, height)
+        if plan is None:
+            continue
+        total = sum(r.area for r in plan.rooms)
+        if total < lo:
+            boost *= min(1.25, 1.02 * lo / total)
+        elif total > hi:
+            boost *= max(0.8, 0.98 * hi / total)
+        else:
+            return plan
+    raise PanosuncgError(f"no floor plan of {lo:g}-{hi:g} m^2 found for room types {types}; relax layout parameters")
+
+
+def _private_widths(rng, types, rooms, depth: float, scale: float, master) -> list[float]:
+    """Widths (m, along the row) of private rooms in a row of ``depth``."""
+    out = []
+    for i in rooms:
+        ty = types[i]
+        if ty == "bathroom":
+            out.append(_snap(rng.uniform(*HOME_WIDTH["bathroom"]) * np.sqrt(scale)))
+            continue
+        area = rng.uniform(*HOME_AREA["master" if i == master else ty if ty in HOME_AREA else "bedroom"]) * scale
+        out.append(_snap(np.clip(area / depth, *HOME_WIDTH.get(ty, HOME_WIDTH["bedroom"]))))
+    return out
+
+
+def _living_block(rng, types, living, kitchen, x0, y0, y1, scale, kd_max=(np.inf, np.inf)) -> dict[int, tuple]:
+    """Living room and kitchen in the block ``x >= x0``, ``y0 <= y <= y1``: stacked along y
+    (the kitchen at one end, at most ``kd_max`` (low end, high end) deep, so the corridor
+    still ends in the living room) if the block is tall enough, else side by side along x."""
+    hb = y1 - y0
+    a_l = rng.uniform(*HOME_AREA["living_room"]) * scale
+    a_k = rng.uniform(*HOME_AREA["kitchen"]) * scale if kitchen is not None else 0.0
+    out = {}
+    ends = [e for e in (0, 1) if min(kd_max[e], hb - 3.6) >= 2.5]
+    if kitchen is not None and ends:
+        end = ends[int(rng.integers(len(ends)))]
+        w = _snap(np.clip((a_l + a_k) / hb, 3.6, 9.0))
+        kd = _snap(np.clip(a_k / w, 2.5, min(kd_max[end], hb - 3.6)))
+        if end == 0:
+            out[kitchen], out[living] = (x0, y0, x0 + w, y0 + kd), (x0, y0 + kd, x0 + w, y1)
+        else:
+            out[kitchen], out[living] = (x0, y1 - kd, x0 + w, y1), (x0, y0, x0 + w, y1 - kd)
+        return out
+    w = _snap(np.clip(a_l / hb, 3.6, 9.0))
+    out[living] = (x0, y0, x0 + w, y1)
+    if kitchen is not None:
+        kw = _snap(np.clip(a_k / hb, 2.5, 4.5))
+        out[kitchen] = (x0 + w, y0, x0 + w + kw, y1)
+    return out
+
+
+def _spine(rng, cfg: LayoutConfig, types, scale) -> list[tuple] | None:
+    """Rectangles (x0, y0, x1, y1) of a corridor ``[0, L] x [0, c]`` with private rooms on
+    both sides (south: y < 0, north: y > c), ending at ``x = L`` in the living block."""
+    n = len(types)
+    living, corridor = types.index("living_room"), types.index("corridor")
+    kitchen = types.index("kitchen") if "kitchen" in types else None
+    private = [i for i in range(n) if i not in (living, corridor, kitchen)]
+    master = next((i for i in private if types[i] == "bedroom"), None)
+    c = _snap(rng.uniform(*cfg.corridor_width))
+    depth = [_snap(rng.uniform(*SIDE_DEPTH)) for _ in range(2)]
+    mean_w = {i: (2.3 if types[i] == "bathroom" else 3.4) for i in private}
+    sides: list[list[int]] = [[], []]
+    for i in sorted(private, key=lambda i: (-mean_w[i], i)):
+        load = [sum(mean_w[j] for j in s) for s in sides]
+        k = int(np.argmin(load)) if load[0] != load[1] else int(rng.integers(2))
+        sides[k].append(i)
+    sides = [[s[j] for j in rng.permutation(len(s))] for s in sides]
+    widths = [_private_widths(rng, types, s, depth[k], scale, master) for k, s in enumerate(sides)]
+    length = max(sum(w) for w in widths)
+    rects: dict[int, tuple] = {}
+    for k, (s, w) in enumerate(zip(sides, widths, strict=True)):
+        total = sum(w)
+        stretch = [j for j, i in enumerate(s) if types[i] != "bathroom"]
+        extra = (length - total) / max(1, len(stretch))
+        if stretch and 0 < extra and all(w[j] + extra <= HOME_WIDTH.get(types[s[j]], HOME_WIDTH["bedroom"])[1]
+                                         for j in stretch):  # stretch the row to the corridor's length
+            w = [x + extra if j in stretch else x for j, x in enumerate(w)]
+        x1 = length
+        for j, (i, wi) in enumerate(zip(s, w, strict=True)):
+            x0 = 0.0 if j == len(s) - 1 and abs(sum(w) - length) < 1e-6 else _snap(x1 - wi)
+            rects[i] = (x0, -depth[0], x1, 0.0) if k == 0 else (x0, c, x1, c + depth[1])
+            x1 = x0
+        if not s:
+            depth[k] = 0.0
+    if length < 2.0:
+        return None
+    rects[corridor] = (0.0, 0.0, length, c)
+    rects.update(_living_block(rng, types, living, kitchen, length, -depth[0], c + depth[1], scale,
+                               kd_max=(depth[0], depth[1])))
+    return [rects[i] for i in range(n)]
+
+
+def _two_band(rng, types, scale) -> list[tuple] | None:
+    """Rectangles of a living room (and kitchen) band ``y in [0, Dp]`` with the private rooms
+    in a row above the living room, each opening onto it."""
+    n = len(types)
+    living = types.index("living_room")
+    kitchen = types.index("kitchen") if "kitchen" in types else None
+    private = [i for i in range(n) if i not in (living, kitchen)]
+    master = next((i for i in private if types[i] == "bedroom"), None)
+    dp, dq = _snap(rng.uniform(3.8, 5.5)), _snap(rng.uniform(*SIDE_DEPTH))
+    widths = _private_widths(rng, types, private, dq, scale, master)
+    a_l = rng.uniform(*HOME_AREA["living_room"]) * scale
+    wl = _snap(max(a_l / dp, sum(widths)))
+    kw = _snap(np.clip(rng.uniform(*HOME_AREA["kitchen"]) * scale / dp, 2.5, 4.5)) if kitchen is not None else 0.0
+    rects = {living: (kw, 0.0, kw + wl, dp)}
+    if kitchen is not None:
+        rects[kitchen] = (0.0, 0.0, kw, dp)
+    x1 = kw + wl
+    for i, w in zip(private, widths, strict=True):
+        rects[i] = (_snap(x1 - w), dp, x1, dp + dq)
+        x1 = _snap(x1 - w)
+    if rng.random() < 0.5:  # mirror: the kitchen at the other end
+        right = kw + wl
+        rects = {i: (right - r[2], r[1], right - r[0], r[3]) for i, r in rects.items()}
+    return [rects[i] for i in range(n)]
+
+
+def _connect_home(rng, cfg: LayoutConfig, types, polys, t, height) -> Plan | None:
+    """Doors of a home: private rooms onto the corridor (else the living room), the corridor
+    into the living room through a cased passage, and the kitchen open-plan to the living room
+    (a wide opening, often full height) or through a door."""
+    n = len(types)
+    door_h = round(float(rng.uniform(*cfg.door_height)), 3)
+    margin = t / 2 + 0.12
+    living = types.index("living_room")
+    corridor = types.index("corridor") if "corridor" in types else None
+    doors: list[Door] = []
+
+    def door_between(a: int, b: int) -> bool:
+        seg = _shared(polys[a], polys[b])
+        if seg is None:
+            return False
+        w = float(_snap(rng.uniform(*cfg.door_width)))
+        at = _opening_on(seg, w, margin, rng)
+        if at is None:
+            return False
+        doors.append(Door(at[0], at[1], w, door_h, (a, b)))
+        return True
+
+    for i in range(n):
+        if i == living or i == corridor:
+            continue
+        if types[i] == "kitchen" and i == (types.index("kitchen")):
+            seg = _shared(polys[living], polys[i])
+            length = 0.0 if seg is None else float(np.linalg.norm(seg[1] - seg[0]))
+            wide = _snap(length * rng.uniform(0.55, 0.9))
+            if seg is not None and rng.random() < cfg.open_plan_probability and wide > OPEN_WIDTH + 0.2:
+                at = _opening_on(seg, wide, t / 2 + 0.25, rng)
+                if at is not None:
+                    full = rng.random() < 0.5
+                    h = height if full else round(float(max(door_h, height - rng.uniform(0.2, 0.45))), 3)
+                    doors.append(Door(at[0], at[1], wide, h, (living, i)))
+                    continue
+            if door_between(living, i) or (corridor is not None and door_between(corridor, i)):
+                continue
+            return None
+        if not ((corridor is not None and door_between(corridor, i)) or door_between(living, i)):
+            return None
+    if corridor is not None:
+        seg = _shared(polys[corridor], polys[living])
+        if seg is None:
+            return None
+        length = float(np.linalg.norm(seg[1] - seg[0]))
+        p, q = seg
+        mid = (p + q) / 2
+        axis = 0 if abs(q[0] - p[0]) > abs(q[1] - p[1]) else 1
+        w = min(OPEN_WIDTH, _snap(length - t - 0.15))
+        if w < 0.9:
+            return None
+        doors.append(Door((round(float(mid[0]), 6), round(float(mid[1]), 6)), axis, w, door_h, (corridor, living)))
+    return _complete(rng, cfg, types, polys, doors, t, height, float(_snap(rng.uniform(*cfg.door_width))), door_h, margin)
 
 
 def _notch(rng, cfg, types, rects, W, D) -> list[Polygon]:
@@ -188,11 +402,13 @@ def _arms_ok(p) -> bool:
         core.buffer(L_ARM / 2 - 1e-6, join_style="mitre").area >= 0.99 * p.area
 
 
-def _transfer(rng, cfg, types, polys) -> list[Polygon]:
-    """Give a corner block of one room to its neighbour: both become L-shaped (or stay rectangles)."""
+def _transfer(rng, cfg, types, polys, fixed=("bathroom",)) -> list[Polygon]:
+    """Give a corner block of one room to its neighbour: both become L-shaped (or stay rectangles).
+
+    Rooms of the ``fixed`` types keep their rectangles."""
     n = len(polys)
     pairs = [(i, j) for i in range(n) for j in range(n) if i != j
-             and types[i] not in ("bathroom",) and types[j] not in ("bathroom",)]
+             and types[i] not in fixed and types[j] not in fixed]
     for k in rng.permutation(len(pairs)):
         if rng.random() >= cfg.l_shape_probability * 0.5:
             continue
@@ -254,14 +470,25 @@ def _finish(rng, cfg: LayoutConfig, types, polys, rects, t, height, W, D) -> Pla
         if at is None:
             return None
         doors.append(Door(at[0], at[1], door_w[k], door_h, (a, b)))
+    return _complete(rng, cfg, types, polys, doors, t, height, door_w[-1], door_h, margin)
+
+
+def _complete(rng, cfg: LayoutConfig, types, polys, doors, t, height, entrance_w, door_h, margin) -> Plan | None:
+    """Add the entrance door (on the corridor or the living room) and the windows; build the rooms."""
     footprint = unary_union(polys)
     exterior = [_segments(p.boundary.intersection(footprint.boundary)) for p in polys]
     if cfg.entrance_door:
-        hub = next((i for i, ty in enumerate(types) if ty == "corridor"), 0)
-        for seg in rng.permutation(len(exterior[hub])):
-            at = _opening_on(exterior[hub][seg], door_w[-1], margin + 0.1, rng)
+        hubs = [types.index("corridor")] if "corridor" in types else [0]
+        if "living_room" in types and len(types) >= 4:  # homes: else from the living room
+            hubs.append(types.index("living_room"))
+        for hub in hubs:
+            at = None
+            for seg in rng.permutation(len(exterior[hub])):
+                at = _opening_on(exterior[hub][seg], entrance_w, margin + 0.1, rng)
+                if at is not None:
+                    doors.append(Door(at[0], at[1], entrance_w, door_h, (hub, -1)))
+                    break
             if at is not None:
-                doors.append(Door(at[0], at[1], door_w[-1], door_h, (hub, -1)))
                 break
     windows = _windows(rng, cfg, types, polys, exterior, footprint, doors, t, height)
     rooms = []
@@ -283,6 +510,8 @@ def _windows(rng, cfg, types, polys, exterior, footprint, doors, t, height) -> l
         k = int(rng.integers(cfg.windows_per_room[0], cfg.windows_per_room[1] + 1))
         if types[i] in ("bathroom", "corridor"):
             k = min(k, 1)
+        elif polys[i].area > 28.0:  # large living rooms: one more
+            k += 1
         segs = [s for s in segs if np.linalg.norm(s[1] - s[0]) > 1.6]
         for _ in range(k * 4):
             if len([w for w in windows if w.room == i]) >= k or not segs:
@@ -333,7 +562,9 @@ def wall_solid(plan: Plan) -> Mesh:
     t, H = plan.wall_thickness, plan.height
     rings = [p.exterior.buffer(t / 2, cap_style="flat", join_style="mitre") for p in plan.polygons()]
     solid = manifold3d.Manifold.extrude(_cross_section(unary_union(rings)), H)
-    cuts = [_opening_box(d.center, d.axis, d.width, -0.1, d.height, 2 * t + 0.1) for d in plan.doors]
+    # A full-height opening (open plan) cuts through the top: no coplanar faces at z = H.
+    cuts = [_opening_box(d.center, d.axis, d.width, -0.1, d.height if d.height < H else H + 0.1, 2 * t + 0.1)
+            for d in plan.doors]
     cuts += [_opening_box(w.center, w.axis, w.width, w.sill, w.top, 2 * t + 0.1) for w in plan.windows]
     for c in cuts:
         solid = solid - c

@@ -138,6 +138,8 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
         seed: any non-negative integer.
         config: generator parameters; default the ``apartment`` preset.
     """
+    import shapely
+
     from panosuncg.scenes import layout
     from panosuncg.scenes.furniture import RoomFurnisher, furnish_room
 
@@ -170,6 +172,8 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
         instance += 1
     frame_slot = "white_paint" if np.random.Generator(np.random.PCG64([seed, 4])).random() < 0.5 else "door_wood"
     for d in plan.doors:
+        if d.width > layout.OPEN_WIDTH:  # open plan: a bare opening
+            continue
         add("door", "frame", layout.door_frame(plan, d), frame_slot)
         if d.rooms[1] < 0:
             leaf, handles = layout.door_leaf(plan, d)
@@ -189,16 +193,18 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
         if views:
             add("outside", "view", concat(views), "outside", emission=(window_rad,) * 3)
             instance += 1
+    fixtures: dict[int, list] = {}
     for room in plan.rooms:
         rad = config.lighting.ceiling_radiance * _exposure_gain(room, lib, plan)
         lights = layout.ceiling_lights(plan, room, config.lighting.light_area_fraction)
+        fixtures[room.index] = [shapely.box(*fx[0][:, 0:2].min(0), *fx[0][:, 0:2].max(0)) for fx, _ in lights]
         add("light", "fixture", concat([fx for fx, _ in lights]), "white_paint")
         add("light", "panel", concat([em for _, em in lights]), "light", emission=(rad, rad * 0.97, rad * 0.9))
         instance += 1
     fc = config.furniture
     for room in plan.rooms:
         f = RoomFurnisher(plan, room, lib, np.random.Generator(np.random.PCG64([seed, 3, room.index])),
-                          instance, fc.density, fc.clutter, fc.max_objects_per_room)
+                          instance, fc.density, fc.clutter, fc.max_objects_per_room, fixtures[room.index])
         furnish_room(f, len(plan.rooms))
         objects += f.objects
         instance = f.instance
