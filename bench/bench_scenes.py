@@ -1,12 +1,21 @@
-"""Scene generator benchmark: variety over many seeds, generation speed, geometric checks.
+"""Scene generator benchmark: variety over many seeds, generation speed, depth, geometric checks.
 
-    .venv/bin/python bench/bench_scenes.py --seeds 50 [--preset apartment] [--check] [--exposure K] [--json out.json]
+    .venv/bin/python bench/bench_scenes.py --seeds 100 [--preset apartment] [--depth K] [--check]
+        [--exposure K] [--baseline old.json] [--json out.json]
 
-Prints a Markdown report (distributions of room counts, floor areas, objects per
-category, triangles; generation time per scene, wall clock and CPU; with ``--check``
-the free-space reachability and manifold intersection results per scene; with
-``--exposure K`` the 8-bit histograms of equirect renders (H = 64, 32 spp, Mitsuba
+Prints a Markdown report (distributions of room counts, floor areas and areas per room
+type, furnishing objects per scene and per room, objects per category, triangles;
+generation time per scene, wall clock and CPU; with ``--depth K`` the range depth seen
+along 5 planned trajectories (the paper build's count) in each of the first K scenes;
+with ``--check`` the free-space reachability and manifold intersection results per scene;
+with ``--exposure K`` the 8-bit histograms of equirect renders (H = 64, 32 spp, Mitsuba
 ``path`` integrator with default settings) from every room centre of the first K scenes).
+
+Depth is a cheap ray cast (trimesh + Embree, emitters included as Mitsuba sees them) of
+an equirect grid of ``2 D x D`` directions from every ``--frame-step``-th frame; the
+statistics are over those rays, unweighted like the pixels of a frame. ``--json`` writes
+one record: command, parameters, machine, commit, summary figures and the per-scene rows;
+``--baseline`` embeds the summary of an earlier record (e.g. the previous generator's).
 """
 
 from __future__ import annotations
@@ -15,9 +24,15 @@ import argparse
 import collections
 import json
 import platform
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
+from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+
+DEPTH_CAP = 10.0  # the benchmark's max_depth (SPEC 6), metres
 
 
 def _stats(x) -> str:
@@ -26,23 +41,67 @@ def _stats(x) -> str:
             f"max {x.max():.2f}")
 
 
+def _summary(x) -> dict:
+    x = np.asarray(x, dtype=np.float64)
+    return {"mean": float(x.mean()), "min": float(x.min()), "p50": float(np.median(x)),
+            "p90": float(np.percentile(x, 90)), "max": float(x.max())}
+
+
+def _commit() -> str:
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head.strip() + ("+dirty" if dirty.strip() else "")
+
+
+def trajectory_depths(scene, seed: int, count: int = 5, frame_step: int = 4, res: int = 32) -> np.ndarray:
+    """Range depth (m; inf where a ray escapes) of ``2 res x res`` equirect directions from every
+    ``frame_step``-th frame of ``count`` trajectories planned in ``scene``: float64 [frames, rays]."""
+    import trimesh
+
+    from panosuncg.trajectories.planner import plan_trajectories
+
+    trajs = plan_trajectories(scene, count, seed)
+    mesh = scene.mesh(include_emitters=True)
+    caster = trimesh.ray.ray_pyembree.RayMeshIntersector(mesh)
+    lat = (np.arange(res) + 0.5) / res * np.pi - np.pi / 2
+    lon = (np.arange(2 * res) + 0.5) / (2 * res) * 2 * np.pi
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    dirs = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], -1).reshape(-1, 3)
+    centres = np.concatenate([t.positions[::frame_step] for t in trajs])
+    origins = np.repeat(centres, len(dirs), axis=0)
+    loc, ray, _ = caster.intersects_location(origins, np.tile(dirs, (len(centres), 1)), multiple_hits=False)
+    r = np.full(len(origins), np.inf)
+    r[ray] = np.linalg.norm(loc - origins[ray], axis=1)
+    return r.reshape(len(centres), len(dirs))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--preset", default="apartment")
+    ap.add_argument("--depth", type=int, default=0, metavar="K", help="depth along trajectories in the first K scenes")
+    ap.add_argument("--frame-step", type=int, default=4)
     ap.add_argument("--check", action="store_true", help="also run reachability and intersection checks")
     ap.add_argument("--exposure", type=int, default=0, metavar="K", help="render rooms of the first K scenes")
+    ap.add_argument("--baseline", default=None, help="a record of this benchmark to quote beside this one")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
     t_import = time.perf_counter()
     from panosuncg.scenes import generate_scene, load_preset
+    from panosuncg.scenes.classes import STRUCTURE
     from panosuncg.scenes.validate import free_space_map, intersections, unreachable_rooms
 
     cfg = load_preset(args.preset)
     generate_scene(10**6, cfg)  # warm-up: imports, lazy modules, FFT plans
     t_import = time.perf_counter() - t_import
+    load_before = machine_info()["loadavg"]
 
     rows = []
     for seed in range(args.first, args.first + args.seeds):
@@ -50,53 +109,127 @@ def main() -> None:
         scene = generate_scene(seed, cfg)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         s = scene.summary()
-        row = {"seed": seed, "wall_s": wall, "cpu_s": cpu, **s,
+        furniture = {o.instance for o in scene.objects if o.semantic not in STRUCTURE}
+        row = {"seed": seed, "wall_s": wall, "cpu_s": cpu, **s, "objects": len(furniture),
+               "room_areas": [[r.type, round(r.area, 3)] for r in scene.rooms],
                "l_shaped": sum(len(r.polygon) == 6 for r in scene.rooms), "windows": len(scene.windows),
-               "doors": len(scene.doors), "materials": len(scene.materials),
-               "ceiling_height": scene.rooms[0].ceiling_height}
+               "doors": len(scene.doors), "open_plan": sum(d.width > 1.6 for d in scene.doors),
+               "materials": len(scene.materials), "ceiling_height": scene.rooms[0].ceiling_height}
         if args.check:
             row["unreachable"] = unreachable_rooms(scene, free_space_map(scene))
             row["intersections"] = len(intersections(scene))
+        if seed - args.first < args.depth:
+            t1 = time.perf_counter()
+            d = trajectory_depths(scene, seed, frame_step=args.frame_step)
+            fin = d[np.isfinite(d)]
+            row["depth"] = {"frames": int(d.shape[0]), "rays": int(d.size), "escaped": int((~np.isfinite(d)).sum()),
+                            "median": float(np.median(fin)), "p95": float(np.percentile(fin, 95)),
+                            "max": float(fin.max()), "frac_at_cap": float((fin >= DEPTH_CAP).mean()),
+                            "frames_reaching_cap": int(np.any(d >= DEPTH_CAP, axis=1).sum()),
+                            "seconds": time.perf_counter() - t1}
+            row["_depth_rays"] = fin
         rows.append(row)
 
     n = len(rows)
+    summary = _report(args, rows, n, t_import)
+    if args.exposure:
+        _exposure(cfg, range(args.first, args.first + args.exposure))
+    if args.json:
+        record = {"benchmark": "bench_scenes", "command": " ".join([Path(sys.executable).name, *sys.argv]),
+                  "parameters": {k: v for k, v in vars(args).items() if k not in ("json", "baseline")},
+                  "machine": {**machine_info(), "loadavg_before": load_before}, "commit": _commit(),
+                  "python": platform.python_version(), "summary": summary,
+                  "baseline": json.loads(Path(args.baseline).read_text())["summary"] if args.baseline else None,
+                  "scenes": [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]}
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(record, indent=1, default=float) + "\n")
+
+
+def _report(args, rows: list[dict], n: int, t_import: float) -> dict:
+    """Print the Markdown tables; return the summary figures for the JSON record."""
     print(f"## Scenes: preset `{args.preset}`, seeds {args.first}..{args.first + n - 1}\n")
-    print(f"Machine: 2-core CPU, 24 GiB, no GPU ({platform.processor() or platform.machine()}), "
-          f"Python {platform.python_version()}; warm-up incl. imports {t_import:.2f} s\n")
+    print(f"Machine: {machine_info()['cpu']}, {machine_info()['cores']} cores (shared; load average "
+          f"{', '.join(f'{x:.1f}' for x in machine_info()['loadavg'])}), Python {platform.python_version()}; "
+          f"warm-up incl. imports {t_import:.2f} s\n")
+    per_type: dict[str, list[float]] = collections.defaultdict(list)
+    for r in rows:
+        for ty, a in r["room_areas"]:
+            per_type[ty].append(a)
+    furnished = [r["objects"] / r["rooms"] for r in rows]
+    summary = {
+        "scenes": n, "rooms": _summary([r["rooms"] for r in rows]),
+        "rooms_histogram": dict(sorted(collections.Counter(r["rooms"] for r in rows).items())),
+        "floor_area_m2": _summary([r["floor_area_m2"] for r in rows]),
+        "area_per_room_type_m2": {k: {**_summary(v), "count": len(v)} for k, v in sorted(per_type.items())},
+        "ceiling_height_m": _summary([r["ceiling_height"] for r in rows]),
+        "objects": _summary([r["objects"] for r in rows]),
+        "objects_per_room": _summary(furnished),
+        "objects_per_room_pooled": sum(r["objects"] for r in rows) / sum(r["rooms"] for r in rows),
+        "triangles": _summary([r["triangles"] for r in rows]),
+        "open_plan_scenes": sum(r["open_plan"] > 0 for r in rows),
+        "generation_wall_s": _summary([r["wall_s"] for r in rows]),
+        "generation_cpu_s": _summary([r["cpu_s"] for r in rows]),
+    }
     print("| quantity | distribution |\n|---|---|")
-    rc = collections.Counter(r["rooms"] for r in rows)
-    print(f"| rooms per scene | {', '.join(f'{k}: {rc[k]}' for k in sorted(rc))} |")
+    rc = summary["rooms_histogram"]
+    print(f"| rooms per scene | {', '.join(f'{k}: {v}' for k, v in rc.items())} |")
     types = collections.Counter(t for r in rows for t in r["room_types"])
     print(f"| room types (total) | {', '.join(f'{k}: {v}' for k, v in sorted(types.items()))} |")
     print(f"| L-shaped rooms | {sum(r['l_shaped'] for r in rows)} in {sum(r['rooms'] for r in rows)} rooms |")
+    print(f"| scenes with an open-plan kitchen | {summary['open_plan_scenes']}/{n} |")
     print(f"| floor area m² | {_stats([r['floor_area_m2'] for r in rows])} |")
+    for ty, v in sorted(per_type.items()):
+        print(f"| {ty} m² (n = {len(v)}) | {_stats(v)} |")
     print(f"| ceiling height m | {_stats([r['ceiling_height'] for r in rows])} |")
     print(f"| doors / windows per scene | {_stats([r['doors'] for r in rows])} / {_stats([r['windows'] for r in rows])} |")
-    print(f"| object instances per scene | {_stats([sum(r['objects_per_class'].values()) for r in rows])} |")
+    print(f"| furnishing objects per scene | {_stats([r['objects'] for r in rows])} |")
+    print(f"| furnishing objects per room (scene means) | {_stats(furnished)}; pooled "
+          f"{summary['objects_per_room_pooled']:.2f} |")
+    print(f"| object instances per scene (with structure) | {_stats([sum(r['objects_per_class'].values()) for r in rows])} |")
     print(f"| triangles per scene | {_stats([r['triangles'] for r in rows])} |")
     print(f"| materials (textures) per scene | {_stats([r['materials'] for r in rows])} |")
     print(f"| generation wall time s | {_stats([r['wall_s'] for r in rows])} |")
     print(f"| generation CPU time s | {_stats([r['cpu_s'] for r in rows])} |")
-    four = [r for r in rows if r["rooms"] == 4]
-    if four:
-        print(f"| 4-room scenes: wall s / CPU s | {_stats([r['wall_s'] for r in four])} / "
-              f"{_stats([r['cpu_s'] for r in four])} (n = {len(four)}) |")
+    print(f"| scenes over 2 s wall / CPU | {sum(r['wall_s'] > 2 for r in rows)} / {sum(r['cpu_s'] > 2 for r in rows)} |")
+    deep = [r for r in rows if "depth" in r]
+    if deep:
+        rays = np.concatenate([r["_depth_rays"] for r in deep])
+        summary["depth"] = {
+            "scenes": len(deep), "frame_step": args.frame_step, "rays": int(rays.size),
+            "pooled_median_m": float(np.median(rays)), "pooled_p95_m": float(np.percentile(rays, 95)),
+            "pooled_max_m": float(rays.max()), "pooled_frac_at_cap": float((rays >= DEPTH_CAP).mean()),
+            "scene_median_m": _summary([r["depth"]["median"] for r in deep]),
+            "scene_p95_m": _summary([r["depth"]["p95"] for r in deep]),
+            "scene_max_m": _summary([r["depth"]["max"] for r in deep]),
+            "scenes_reaching_cap": sum(r["depth"]["max"] >= DEPTH_CAP for r in deep),
+            "frames_reaching_cap": sum(r["depth"]["frames_reaching_cap"] for r in deep),
+            "frames": sum(r["depth"]["frames"] for r in deep),
+            "escaped_rays": sum(r["depth"]["escaped"] for r in deep),
+            "seconds_per_scene": _summary([r["depth"]["seconds"] for r in deep]),
+        }
+        dd = summary["depth"]
+        print(f"| range depth along 5 trajectories, pooled ({len(deep)} scenes, {dd['rays']} rays) | median "
+              f"{dd['pooled_median_m']:.2f}, p95 {dd['pooled_p95_m']:.2f}, max {dd['pooled_max_m']:.2f} m; "
+              f"{100 * dd['pooled_frac_at_cap']:.3f} % of rays >= {DEPTH_CAP:g} m |")
+        print(f"| per-scene depth median / p95 / max m | {_stats([r['depth']['median'] for r in deep])} / "
+              f"{_stats([r['depth']['p95'] for r in deep])} / {_stats([r['depth']['max'] for r in deep])} |")
+        print(f"| scenes / sampled frames with a ray reaching {DEPTH_CAP:g} m | {dd['scenes_reaching_cap']}/{len(deep)} / "
+              f"{dd['frames_reaching_cap']}/{dd['frames']} |")
     if args.check:
         bad_r = [r["seed"] for r in rows if r["unreachable"]]
         bad_i = [r["seed"] for r in rows if r["intersections"]]
         print(f"| scenes with an unreachable room (free-space map, 0.35 m clearance) | {len(bad_r)} {bad_r} |")
         print(f"| scenes with interpenetrating solids (manifold3d) | {len(bad_i)} {bad_i} |")
+        summary["unreachable_scenes"], summary["intersecting_scenes"] = bad_r, bad_i
     classes = sorted({k for r in rows for k in r["objects_per_class"]})
     print("\nObject instances per category (per scene):\n")
     print("| class | mean | min | max | scenes with it |\n|---|---|---|---|---|")
     for c in classes:
         v = np.array([r["objects_per_class"].get(c, 0) for r in rows])
         print(f"| {c} | {v.mean():.2f} | {v.min()} | {v.max()} | {(v > 0).sum()}/{n} |")
-    if args.exposure:
-        _exposure(cfg, range(args.first, args.first + args.exposure))
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(rows, f, indent=1)
+    summary["objects_per_class_mean"] = {c: float(np.mean([r["objects_per_class"].get(c, 0) for r in rows]))
+                                         for c in classes}
+    return summary
 
 
 def _exposure(cfg, seeds, height: int = 64, spp: int = 32) -> None:

@@ -583,7 +583,7 @@ class RoomFurnisher:
         self.objects: list[SceneObject] = []
         self.placed: list[Placed] = []
         self.n_items = 0
-        self.occ: list[tuple[Polygon, float, float, bool]] = []  # footprint, z range, soft (a route)
+        self.occ: list[tuple] = []  # (footprint, z0, z1, soft (a route), footprint bounds)
         self.rugs: list[tuple[Polygon, float]] = []
         self.walls = self._wall_segments()
         self._keepouts(fixtures)
@@ -614,7 +614,7 @@ class RoomFurnisher:
             hw = d.width / 2 + 0.14  # the casing and a hand's width
             face = c + n * (t / 2 - 0.01)
             zone = Polygon([face - a * hw, face + a * hw, face + a * hw + n * 1.2, face - a * hw + n * 1.2])
-            self.occ.append((zone, 0.01 if d.rooms[1] >= 0 else 0.02, 2.4, False))  # rugs (< 1 cm) may pass
+            self._occupy(zone, 0.01 if d.rooms[1] >= 0 else 0.02, 2.4, False)  # rugs (< 1 cm) may pass
             self.door_fronts.append(c + n * (t / 2 + 0.6))
         for w in self.plan.windows:
             if w.room != self.room.index:
@@ -624,9 +624,9 @@ class RoomFurnisher:
             face = np.asarray(w.center) + n * (t / 2 - 0.01)
             hw = w.width / 2 + 0.1
             zone = Polygon([face - a * hw, face + a * hw, face + a * hw + n * 0.14, face - a * hw + n * 0.14])
-            self.occ.append((zone, w.sill - 0.07, w.top + 0.1, False))
+            self._occupy(zone, w.sill - 0.07, w.top + 0.1, False)
         for fp in fixtures:
-            self.occ.append((fp, self.room.ceiling_height - 0.05, self.room.ceiling_height + 0.1, False))
+            self._occupy(fp, self.room.ceiling_height - 0.05, self.room.ceiling_height + 0.1, False)
 
     def open_routes(self, res: float = 0.05) -> bool:
         """Fix the room's free centre and reserve a corridor from every door to it.
@@ -676,9 +676,9 @@ class RoomFurnisher:
             pts = np.column_stack([xs[path[:, 1]], ys[path[:, 0]]])
             line = LineString(np.vstack([front, pts])) if len(pts) > 1 else LineString([front, centre])
             routes.append(line.simplify(0.02).buffer(CORRIDOR_WIDTH / 2))
-        self.occ.append((Point(centre).buffer(CENTRE_RADIUS), 0.02, 2.4, True))
+        self._occupy(Point(centre).buffer(CENTRE_RADIUS), 0.02, 2.4, True)
         for r in routes:
-            self.occ.append((r, 0.02, 2.4, True))
+            self._occupy(r, 0.02, 2.4, True)
         self.room.centre = (float(centre[0]), float(centre[1]))
         return True
 
@@ -691,14 +691,26 @@ class RoomFurnisher:
         del self.occ[no:], self.rugs[nr:], self.placed[npl:], self.objects[nob:]
 
     # -- validity and commit
+    def _occupy(self, poly: Polygon, z0: float, z1: float, soft: bool) -> None:
+        self.occ.append((poly, z0, z1, soft, poly.bounds))
+
     def _fits(self, fp: Polygon, z0: float, z1: float, inside: Placed | None = None, flat: bool = False) -> bool:
-        """Free floor and no overlap; ``flat`` (wall-hung, a few cm proud) items may enter the routes."""
+        """Free floor and no overlap; ``flat`` (wall-hung, a few cm proud) items may enter the routes.
+
+        Footprints are axis-aligned boxes, so growing one by GAP is growing its bounds."""
         if not self.safe.contains(fp):
             return False
-        grown = fp.buffer(GAP, join_style="mitre")
+        x0, y0, x1, y1 = fp.bounds
+        x0, y0, x1, y1 = x0 - GAP, y0 - GAP, x1 + GAP, y1 + GAP
+        grown = None
         skip = None if inside is None else inside.footprint
-        return not any(a < z1 and z0 < b and poly is not skip and not (soft and flat) and grown.intersects(poly)
-                       for poly, a, b, soft in self.occ)
+        for poly, a, b, soft, (bx0, by0, bx1, by1) in self.occ:
+            if a >= z1 or z0 >= b or poly is skip or (soft and flat) or bx0 > x1 or bx1 < x0 or by0 > y1 or by1 < y0:
+                continue
+            grown = box2(x0, y0, x1, y1) if grown is None else grown
+            if grown.intersects(poly):
+                return False
+        return True
 
     def _pose(self, item: Item, R: np.ndarray, origin: np.ndarray):
         lo, hi = item.bounds()
@@ -724,7 +736,7 @@ class RoomFurnisher:
         if not self._fits(fp, z0, z1, inside, flat):
             return None
         p = Placed(item, R, origin, fp, z0, z1)
-        self.occ.append((fp, z0, z1, False))
+        self._occupy(fp, z0, z1, False)
         if item.cls == "rug":
             self.rugs.append((fp, z1 + 0.0005))
         self.placed.append(p)

@@ -39,7 +39,11 @@ HUBS = ("living_room", "corridor")
 # Centreline areas (m^2) of the rooms of homes; bathrooms and corridors get theirs from widths.
 HOME_AREA = {"living_room": (20.0, 46.0), "master": (13.0, 20.0), "bedroom": (9.5, 15.0),
              "kitchen": (8.0, 16.0), "office": (7.5, 12.0)}
+HOME_MAX_AREA = {"bedroom": 20.5, "office": 14.0, "bathroom": 10.0, "kitchen": 16.0}  # caps for stretched rows
 HOME_WIDTH = {"bathroom": (1.8, 2.5), "bedroom": (2.7, 5.5), "office": (2.4, 4.5), "kitchen": (2.5, 4.5)}
+# Free-floor ranges (m^2) a home's rooms must keep after L-shaping; other types are free.
+HOME_ROOM_RANGE = {"living_room": (18.0, 45.0), "bedroom": (9.0, 20.0), "office": (7.0, 15.0),
+                   "kitchen": (7.0, 20.0), "bathroom": (3.5, 11.0)}
 SIDE_DEPTH = (3.3, 4.6)  # depth of the rows of private rooms (m)
 OPEN_WIDTH = 1.6  # openings wider than this are open plan: no casing, no leaf
 SNAP = 0.05
@@ -143,7 +147,7 @@ def _opening_on(seg, width: float, margin: float, rng) -> tuple[tuple[float, flo
     """Random centre of an opening of ``width`` on an axis-aligned segment, ``margin`` from its ends."""
     p, q = seg
     length = float(np.linalg.norm(q - p))
-    if length < width + 2 * margin:
+    if length - width - 2 * margin < 1e-9:
         return None
     s = rng.uniform(margin + width / 2, length - margin - width / 2)
     c = p + (q - p) / length * s
@@ -192,7 +196,8 @@ def _home_plan(rng, cfg: LayoutConfig, types, t, height) -> Plan:
         polys = [orient(box(*b), 1.0) for b in boxes]
         polys = _transfer(rng, cfg, types, polys, fixed=("bathroom", "corridor"))
         plan = _connect_home(rng, cfg, types, polys, t, height)
-        if plan is None:
+        if plan is None or not all(HOME_ROOM_RANGE.get(r.type, (0, np.inf))[0] <= r.area
+                                   <= HOME_ROOM_RANGE.get(r.type, (0, np.inf))[1] for r in plan.rooms):
             continue
         total = sum(r.area for r in plan.rooms)
         if total < lo:
@@ -204,6 +209,10 @@ def _home_plan(rng, cfg: LayoutConfig, types, t, height) -> Plan:
     raise PanosuncgError(f"no floor plan of {lo:g}-{hi:g} m^2 found for room types {types}; relax layout parameters")
 
 
+def _max_width(ty: str, depth: float) -> float:
+    return HOME_MAX_AREA.get(ty, HOME_MAX_AREA["bedroom"]) / depth
+
+
 def _private_widths(rng, types, rooms, depth: float, scale: float, master) -> list[float]:
     """Widths (m, along the row) of private rooms in a row of ``depth``."""
     out = []
@@ -213,7 +222,8 @@ def _private_widths(rng, types, rooms, depth: float, scale: float, master) -> li
             out.append(_snap(rng.uniform(*HOME_WIDTH["bathroom"]) * np.sqrt(scale)))
             continue
         area = rng.uniform(*HOME_AREA["master" if i == master else ty if ty in HOME_AREA else "bedroom"]) * scale
-        out.append(_snap(np.clip(area / depth, *HOME_WIDTH.get(ty, HOME_WIDTH["bedroom"]))))
+        lo, hi = HOME_WIDTH.get(ty, HOME_WIDTH["bedroom"])
+        out.append(_snap(np.clip(area / depth, lo, max(lo, min(hi, _max_width(ty, depth))))))
     return out
 
 
@@ -267,8 +277,9 @@ def _spine(rng, cfg: LayoutConfig, types, scale) -> list[tuple] | None:
         total = sum(w)
         stretch = [j for j, i in enumerate(s) if types[i] != "bathroom"]
         extra = (length - total) / max(1, len(stretch))
-        if stretch and 0 < extra and all(w[j] + extra <= HOME_WIDTH.get(types[s[j]], HOME_WIDTH["bedroom"])[1]
-                                         for j in stretch):  # stretch the row to the corridor's length
+        if stretch and 0 < extra and all(w[j] + extra <= min(HOME_WIDTH.get(types[s[j]], HOME_WIDTH["bedroom"])[1],
+                                                             _max_width(types[s[j]], depth[k])) for j in stretch):
+            # stretch the row to the corridor's length
             w = [x + extra if j in stretch else x for j, x in enumerate(w)]
         x1 = length
         for j, (i, wi) in enumerate(zip(s, w, strict=True)):
