@@ -48,7 +48,10 @@ def _summary(x) -> dict:
 
 
 def _commit() -> str:
-    root = Path(__file__).resolve().parents[1]
+    """The commit of the checkout whose ``panosuncg`` is imported (``+dirty`` with local changes)."""
+    import panosuncg
+
+    root = Path(panosuncg.__file__).resolve().parents[1]
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,

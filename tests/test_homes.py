@@ -1,0 +1,137 @@
+"""Homes at real scale (issue 27): plan sizes and programs, openings, furnishing by function,
+part meshes, and trajectory planning in the new houses."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+import trimesh
+from shapely.geometry import Point, Polygon, box
+
+from panosuncg.errors import PanosuncgError
+from panosuncg.scenes import CLASS_ID, generate_scene, load_preset
+from panosuncg.scenes.classes import STRUCTURE
+from panosuncg.scenes.config import config_from_dict
+from panosuncg.scenes.layout import HOME_ROOM_RANGE, OPEN_WIDTH, generate_plan
+from panosuncg.scenes.parts import bevel_box, cushion
+from panosuncg.trajectories.planner import plan_trajectories
+
+
+@pytest.fixture(scope="module")
+def plans():
+    cfg = load_preset("apartment").layout
+    return cfg, [generate_plan(np.random.Generator(np.random.PCG64([seed, 0])), cfg) for seed in range(40)]
+
+
+@pytest.fixture(scope="module")
+def homes():
+    return [generate_scene(seed) for seed in (2, 11)]
+
+
+def test_plans_have_real_sizes(plans):
+    cfg, plans = plans
+    counts = set()
+    for p in plans:
+        counts.add(len(p.rooms))
+        assert cfg.rooms[0] <= len(p.rooms) <= cfg.rooms[1]
+        assert cfg.floor_area[0] <= sum(r.area for r in p.rooms) <= cfg.floor_area[1]
+        assert cfg.ceiling_height[0] <= p.height <= cfg.ceiling_height[1]
+        for r in p.rooms:
+            lo, hi = HOME_ROOM_RANGE.get(r.type, (0.0, np.inf))
+            assert lo <= r.area <= hi, (r.type, r.area)
+        types = [r.type for r in p.rooms]
+        assert {"living_room", "kitchen", "bedroom", "bathroom"} <= set(types)
+        assert ("corridor" in types) == (len(types) >= 5)
+    assert len(counts) >= 5 and max(counts) == 10 and min(counts) == 4
+
+
+def test_doors_connect_every_room_and_private_rooms_open_onto_the_hall(plans):
+    _, plans = plans
+    open_plan = 0
+    for p in plans:
+        g = nx.Graph()
+        g.add_nodes_from(range(len(p.rooms)))
+        g.add_edges_from(d.rooms for d in p.doors if d.rooms[1] >= 0)
+        assert nx.is_connected(g)
+        assert sum(d.rooms[1] < 0 for d in p.doors) == 1  # one entrance
+        hall = next((r.index for r in p.rooms if r.type == "corridor"), None)
+        living = next(r.index for r in p.rooms if r.type == "living_room")
+        for r in p.rooms:
+            if r.type in ("bedroom", "bathroom", "office"):
+                assert set(g.neighbors(r.index)) & {hall, living}, r.type
+        wide = [d for d in p.doors if d.width > OPEN_WIDTH]
+        assert all(set(d.rooms) == {living, next(r.index for r in p.rooms if r.type == "kitchen")} for d in wide)
+        open_plan += bool(wide)
+        assert all(d.width >= 0.9 and d.height >= 2.0 for d in p.doors)
+    assert 0.3 * len(plans) <= open_plan <= 0.9 * len(plans)
+
+
+def test_impossible_floor_area_is_one_clear_error():
+    cfg = config_from_dict({"layout": {"rooms": [6, 6], "floor_area": [400.0, 500.0]}}).layout
+    with pytest.raises(PanosuncgError, match="no floor plan of 400-500 m\\^2"):
+        generate_plan(np.random.Generator(np.random.PCG64([0, 0])), cfg)
+
+
+def test_full_height_opening_leaves_no_wall_above_it(homes):
+    for scene in homes:
+        walls = trimesh.util.concatenate([trimesh.Trimesh(o.vertices, o.faces) for o in scene.objects
+                                          if o.semantic == CLASS_ID["wall"]])
+        caster = trimesh.ray.ray_pyembree.RayMeshIntersector(walls)
+
+        def hits_within(p: np.ndarray, n: np.ndarray, dist: float, caster=caster) -> bool:
+            loc, _, _ = caster.intersects_location(p[None], n[None], multiple_hits=False)
+            return bool(len(loc)) and float(np.linalg.norm(loc[0] - p)) < dist
+
+        H = scene.rooms[0].ceiling_height
+        for d in scene.doors:
+            n = np.array([0.0, 1.0, 0.0]) if d.axis == 0 else np.array([1.0, 0.0, 0.0])
+            through = np.array([*d.center, min(d.height, H) - 0.02]) - n * 0.5
+            assert not hits_within(through, n, 1.0), d  # through the opening, up to its top
+            if d.height < H - 0.1:
+                assert hits_within(np.array([*d.center, d.height + 0.05]) - n * 0.5, n, 1.0), d  # the header
+
+
+def test_rooms_furnished_by_function(homes):
+    need = {"bedroom": "bed", "kitchen": "counter", "living_room": "sofa", "bathroom": "toilet", "office": "desk"}
+    for scene in homes:
+        furniture = {o.instance for o in scene.objects if o.semantic not in STRUCTURE}
+        assert len(furniture) >= 8 * len(scene.rooms)
+        assert scene.summary()["triangles"] >= 15000
+        fp = {}
+        for o in scene.objects:
+            if o.semantic not in STRUCTURE:
+                lo, hi = o.vertices.min(0), o.vertices.max(0)
+                a = fp.get(o.instance, (o.semantic, lo, hi))
+                fp[o.instance] = (o.semantic, np.minimum(a[1], lo), np.maximum(a[2], hi))
+        for room in scene.rooms:
+            poly = Polygon(room.interior)
+            mine = [v for v in fp.values() if poly.contains(Point(((v[1] + v[2]) / 2)[:2]))]
+            if room.type in need:
+                assert CLASS_ID[need[room.type]] in {s for s, _, _ in mine}, room.type
+        beds = [v for v in fp.values() if v[0] == CLASS_ID["bed"]]
+        stands = [box(*v[1][:2], *v[2][:2]) for v in fp.values() if v[0] == CLASS_ID["nightstand"]]
+        assert any(any(box(*b[1][:2], *b[2][:2]).distance(s) < 0.1 for s in stands) for b in beds)
+        for t in (v for v in fp.values() if v[0] == CLASS_ID["table"] and v[2][2] > 0.7):  # dining tables
+            tb = box(*t[1][:2], *t[2][:2])
+            chairs = [v for v in fp.values() if v[0] == CLASS_ID["chair"] and box(*v[1][:2], *v[2][:2]).distance(tb) < 0.1]
+            assert len(chairs) >= 2
+
+
+def test_bevelled_boxes_and_cushions_are_closed_and_fill_their_box():
+    for lo, hi, r in (((0, 0, 0), (1.0, 0.5, 0.3), 0.05), ((0, 0, 0), (0.4, 0.02, 0.6), 0.01)):
+        m = trimesh.Trimesh(*bevel_box(lo, hi, r))
+        assert m.is_watertight and m.is_winding_consistent and m.volume > 0
+        np.testing.assert_allclose(m.bounds, [lo, hi], atol=1e-12)
+        assert m.volume < np.prod(np.subtract(hi, lo))  # the edges are cut
+    c = trimesh.Trimesh(*cushion(0, 0, 0, 0.5, 0.4, 0.15))
+    assert c.is_watertight and c.volume > 0.7 * 0.5 * 0.4 * 0.15
+    np.testing.assert_allclose(c.bounds, [[0, 0, 0], [0.5, 0.4, 0.15]], atol=1e-9)
+
+
+def test_trajectories_plan_in_a_large_home():
+    """(bench/bench_scenes.py --depth plans the paper build's 5 per scene in 100 homes.)"""
+    scene = generate_scene(7)  # 10 rooms
+    assert len(scene.rooms) == 10
+    trajs = plan_trajectories(scene, 2, 7)
+    assert len(trajs) == 2 and all(t.meta["planner"]["min_clearance_m"] >= 0.35 for t in trajs)
