@@ -23,8 +23,13 @@ from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
 @pytest.fixture(scope="module")
 def apartment():
-    """A 3-room apartment (4 emitters: two ceiling panels, two window views) and a pose."""
-    scene = scenes.generate_scene(1000, scenes.load_preset("apartment"))
+    """A 2-room apartment (4 emitters: two ceiling panels, two window views) and a pose.
+
+    ``rooms = (2, 5)``, the preset's former range, keeps the small plan these tests were
+    written for (the preset now makes homes of 4-10 rooms)."""
+    cfg = scenes.load_preset("apartment")
+    cfg = cfg.model_copy(update={"layout": cfg.layout.model_copy(update={"rooms": (2, 5)})})
+    scene = scenes.generate_scene(1000, cfg)
     T = plan_trajectories(scene, 1, 1000, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
     return scene, scenes.to_mitsuba(scene), T
 
