@@ -2,11 +2,15 @@
 
     .venv/bin/python bench/bench_scenes.py --seeds 100 [--preset apartment] [--depth K] [--check]
         [--exposure K] [--baseline old.json] [--json out.json]
+    .venv/bin/python bench/bench_scenes.py --build panosuncg --depth 103 [--json out.json]
 
 Prints a Markdown report (distributions of room counts, floor areas and areas per room
 type, furnishing objects per scene and per room, objects per category, triangles;
 generation time per scene, wall clock and CPU; with ``--depth K`` the range depth seen
 along 5 planned trajectories (the paper build's count) in each of the first K scenes;
+with ``--build NAME`` the scenes, trajectory count and planner settings of that build
+config (``panosuncg/presets/build_NAME.toml``) instead, so every trajectory is planned
+as the build plans it;
 with ``--check`` the free-space reachability and manifold intersection results per scene;
 with ``--exposure K`` the 8-bit histograms of equirect renders (H = 64, 32 spp, Mitsuba
 ``path`` integrator with default settings) from every room centre of the first K scenes).
@@ -61,14 +65,16 @@ def _commit() -> str:
     return head.strip() + ("+dirty" if dirty.strip() else "")
 
 
-def trajectory_depths(scene, seed: int, count: int = 5, frame_step: int = 4, res: int = 32) -> np.ndarray:
+def trajectory_depths(scene, seed: int, count: int = 5, frame_step: int = 4, res: int = 32,
+                      config=None) -> tuple[np.ndarray, list[int]]:
     """Range depth (m; inf where a ray escapes) of ``2 res x res`` equirect directions from every
-    ``frame_step``-th frame of ``count`` trajectories planned in ``scene``: float64 [frames, rays]."""
+    ``frame_step``-th frame of ``count`` trajectories planned in ``scene`` (planner ``config``):
+    float64 [frames, rays], and the trajectories' frame counts."""
     import trimesh
 
     from panosuncg.trajectories.planner import plan_trajectories
 
-    trajs = plan_trajectories(scene, count, seed)
+    trajs = plan_trajectories(scene, count, seed, config)
     mesh = scene.mesh(include_emitters=True)
     caster = trimesh.ray.ray_pyembree.RayMeshIntersector(mesh)
     lat = (np.arange(res) + 0.5) / res * np.pi - np.pi / 2
@@ -80,7 +86,7 @@ def trajectory_depths(scene, seed: int, count: int = 5, frame_step: int = 4, res
     loc, ray, _ = caster.intersects_location(origins, np.tile(dirs, (len(centres), 1)), multiple_hits=False)
     r = np.full(len(origins), np.inf)
     r[ray] = np.linalg.norm(loc - origins[ray], axis=1)
-    return r.reshape(len(centres), len(dirs))
+    return r.reshape(len(centres), len(dirs)), [len(t) for t in trajs]
 
 
 def main() -> None:
@@ -88,6 +94,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--preset", default="apartment")
+    ap.add_argument("--build", default=None, help="use the scenes and trajectories of this build config")
     ap.add_argument("--depth", type=int, default=0, metavar="K", help="depth along trajectories in the first K scenes")
     ap.add_argument("--frame-step", type=int, default=4)
     ap.add_argument("--check", action="store_true", help="also run reachability and intersection checks")
@@ -101,13 +108,20 @@ def main() -> None:
     from panosuncg.scenes.classes import STRUCTURE
     from panosuncg.scenes.validate import free_space_map, intersections, unreachable_rooms
 
-    cfg = load_preset(args.preset)
+    cfg, seeds, n_traj, traj_cfg = load_preset(args.preset), range(args.first, args.first + args.seeds), 5, None
+    if args.build:
+        from panosuncg.render.config import load_build_config
+
+        bc = load_build_config(args.build)
+        cfg, seeds, n_traj, traj_cfg = (bc.scene_config(), [s for _, s in bc.scene_ids()], bc.trajectories.count,
+                                        bc.trajectory_config())
+        args.preset, args.first, args.seeds = f"{bc.scenes.preset} (build {args.build})", seeds[0], len(seeds)
     generate_scene(10**6, cfg)  # warm-up: imports, lazy modules, FFT plans
     t_import = time.perf_counter() - t_import
     load_before = machine_info()["loadavg"]
 
     rows = []
-    for seed in range(args.first, args.first + args.seeds):
+    for k, seed in enumerate(seeds):
         t0, c0 = time.perf_counter(), time.process_time()
         scene = generate_scene(seed, cfg)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -121,11 +135,12 @@ def main() -> None:
         if args.check:
             row["unreachable"] = unreachable_rooms(scene, free_space_map(scene))
             row["intersections"] = len(intersections(scene))
-        if seed - args.first < args.depth:
+        if k < args.depth:
             t1 = time.perf_counter()
-            d = trajectory_depths(scene, seed, frame_step=args.frame_step)
+            d, lengths = trajectory_depths(scene, seed, n_traj, args.frame_step, config=traj_cfg)
             fin = d[np.isfinite(d)]
-            row["depth"] = {"frames": int(d.shape[0]), "rays": int(d.size), "escaped": int((~np.isfinite(d)).sum()),
+            row["depth"] = {"trajectory_frames": lengths,
+                            "frames": int(d.shape[0]), "rays": int(d.size), "escaped": int((~np.isfinite(d)).sum()),
                             "median": float(np.median(fin)), "p95": float(np.percentile(fin, 95)),
                             "max": float(fin.max()), "frac_at_cap": float((fin >= DEPTH_CAP).mean()),
                             "frames_reaching_cap": int(np.any(d >= DEPTH_CAP, axis=1).sum()),
@@ -211,7 +226,11 @@ def _report(args, rows: list[dict], n: int, t_import: float) -> dict:
             "seconds_per_scene": _summary([r["depth"]["seconds"] for r in deep]),
         }
         dd = summary["depth"]
-        print(f"| range depth along 5 trajectories, pooled ({len(deep)} scenes, {dd['rays']} rays) | median "
+        lengths = [x for r in deep for x in r["depth"]["trajectory_frames"]]
+        summary["depth"]["trajectories"] = len(lengths)
+        summary["depth"]["trajectory_frames"] = _summary(lengths)
+        print(f"| trajectories planned | {len(lengths)} in {len(deep)} scenes; frames {_stats(lengths)} |")
+        print(f"| range depth along the trajectories, pooled ({len(deep)} scenes, {dd['rays']} rays) | median "
               f"{dd['pooled_median_m']:.2f}, p95 {dd['pooled_p95_m']:.2f}, max {dd['pooled_max_m']:.2f} m; "
               f"{100 * dd['pooled_frac_at_cap']:.3f} % of rays >= {DEPTH_CAP:g} m |")
         print(f"| per-scene depth median / p95 / max m | {_stats([r['depth']['median'] for r in deep])} / "
