@@ -118,7 +118,7 @@ def main() -> None:
         args.preset, args.first, args.seeds = f"{bc.scenes.preset} (build {args.build})", seeds[0], len(seeds)
     generate_scene(10**6, cfg)  # warm-up: imports, lazy modules, FFT plans
     t_import = time.perf_counter() - t_import
-    load_before = machine_info()["loadavg"]
+    load_before, commit = machine_info()["loadavg"], _commit()  # the code that ran, even if HEAD moves
 
     rows = []
     for k, seed in enumerate(seeds):
@@ -155,7 +155,7 @@ def main() -> None:
     if args.json:
         record = {"benchmark": "bench_scenes", "command": " ".join([Path(sys.executable).name, *sys.argv]),
                   "parameters": {k: v for k, v in vars(args).items() if k not in ("json", "baseline")},
-                  "machine": {**machine_info(), "loadavg_before": load_before}, "commit": _commit(),
+                  "machine": {**machine_info(), "loadavg_before": load_before}, "commit": commit,
                   "python": platform.python_version(), "summary": summary,
                   "baseline": json.loads(Path(args.baseline).read_text())["summary"] if args.baseline else None,
                   "scenes": [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]}
