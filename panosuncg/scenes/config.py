@@ -1,6 +1,6 @@
-"""Scene generator parameters: a pydantic model and the TOML presets in ``scenes/``.
+"""Scene generator parameters: a pydantic model and the TOML presets shipped in the package.
 
-A preset is a readable TOML file (``scenes/<name>.toml`` at the repository root) with
+A preset is a readable TOML file (``panosuncg/presets/scenes/<name>.toml``) with
 the sections of :class:`SceneConfig`. Unknown keys, wrong types and impossible values
 are rejected with one :class:`PanosuncgError` naming the file and the dotted key.
 """
@@ -14,13 +14,11 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-import panosuncg
+from panosuncg import presets
 from panosuncg.errors import PanosuncgError
 
 ROOM_TYPES = ("living_room", "bedroom", "kitchen", "bathroom", "office", "corridor")
 RoomType = Literal["living_room", "bedroom", "kitchen", "bathroom", "office", "corridor"]
-
-PRESET_DIR = Path(panosuncg.__file__).resolve().parents[1] / "scenes"
 
 PosFloat = Annotated[float, Field(gt=0)]
 UnitFloat = Annotated[float, Field(ge=0, le=1)]
@@ -126,13 +124,14 @@ def load_config(path: str | os.PathLike) -> SceneConfig:
 
 
 def preset_names() -> list[str]:
-    """Names of the presets shipped in the top-level ``scenes/`` folder."""
-    return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+    """Names of the scene presets shipped in the package (``panosuncg/presets/scenes/``)."""
+    return presets.scene_preset_names()
 
 
 def load_preset(name: str) -> SceneConfig:
-    """Load the preset ``scenes/<name>.toml``; raises PanosuncgError listing the presets."""
-    path = PRESET_DIR / f"{name}.toml"
-    if not path.is_file():
-        raise PanosuncgError(f"unknown scene preset {name!r} (available: {', '.join(preset_names())})")
-    return load_config(path)
+    """Load the packaged preset ``<name>.toml``; raises PanosuncgError listing the presets."""
+    try:
+        with presets.scene_preset_path(name) as path:
+            return load_config(path)
+    except FileNotFoundError:
+        raise PanosuncgError(f"unknown scene preset {name!r} (available: {', '.join(preset_names())})") from None
