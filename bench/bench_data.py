@@ -40,8 +40,8 @@ def _throughput(ds, workers: int, epochs: int) -> float:
 
 
 def main() -> None:
-    from panosuncg.data import PanoSequenceDataset
-    from panosuncg.data.check import check_dataset
+    from panosuncg.dataset import PanoSequenceDataset
+    from panosuncg.dataset.check import check_dataset
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dataset", type=Path, default=None)

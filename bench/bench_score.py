@@ -1,4 +1,4 @@
-"""Scoring speed: ``panosuncg.bench.score`` against a straightforward per-image loop, in one run.
+"""Scoring speed: ``panosuncg.scoring.score`` against a straightforward per-image loop, in one run.
 
     .venv/bin/python bench/bench_score.py [--frames 4000] [--unique 200] [--height 512] [--workers N]
 
@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.bench import score
-from panosuncg.bench.synthetic import synthetic_depth, synthetic_poses
 from panosuncg.fileio import read_depth_exr, write_depth_exr, write_json
 from panosuncg.geometry import write_tum
+from panosuncg.scoring import score
+from panosuncg.scoring.synthetic import synthetic_depth, synthetic_poses
 
 MIN_DEPTH, MAX_DEPTH = 1e-3, 10.0
 

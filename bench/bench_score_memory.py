@@ -4,7 +4,7 @@ Each case is scored in a fresh subprocess (``score(..., workers=W)``), which rep
 peak resident memory (Linux VmHWM) after importing the harness (``import_mib``), after
 scoring the valid submission once to load every library (``warm_mib``: the bound of
 docs/threat-model.md is stated above this) and after scoring the case once more. The
-ground truth is synthetic (:mod:`panosuncg.bench.synthetic`), ``--height`` rows, 2
+ground truth is synthetic (:mod:`panosuncg.scoring.synthetic`), ``--height`` rows, 2
 test scenes x 2 trajectories x ``--frames`` frames. Hostile cases: a two-part EXR whose
 second part is 8192 x 8192 (256 MiB decoded, ~0.3 MB on disk); a zip holding a 63 MiB
 comment-only ``poses.txt``; a 50 MB ``meta.json``; a ``meta.json`` nested 30000 deep::
@@ -32,11 +32,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
 import json, sys
-from panosuncg.bench import score
-from panosuncg.bench.gt import load_ground_truth
-from panosuncg.bench.scoring import memory_bound
+from panosuncg.scoring import score
+from panosuncg.scoring.gt import load_ground_truth
+from panosuncg.scoring.scoring import memory_bound
 from panosuncg.errors import PanosuncgError
-from panosuncg.render.build import peak_rss_mib
+from panosuncg.dataset.build import peak_rss_mib
 sub, gt, good, workers = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
 base = peak_rss_mib()
 score(good, gt, workers=workers)  # the bound is stated above a warm interpreter: every library loaded
@@ -72,7 +72,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
 
-    from panosuncg.bench.synthetic import write_submission, write_synthetic_dataset
+    from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
 
     tmp = Path(tempfile.mkdtemp(prefix="score-memory-"))
     try:

@@ -139,7 +139,7 @@ def main() -> None:
         torch.set_num_threads(args.threads)
     over = {k: v for k, v in (("height", args.height), ("batch_size", args.batch_size)) if v}
     cfg = load_config(args.config, dataset="synthetic", **over)
-    from panosuncg.render.config import load_build_config
+    from panosuncg.dataset.config import load_build_config
 
     bc = load_build_config(args.preset)
     frames = bc.trajectory_config().frames

@@ -20,11 +20,11 @@ from pathlib import Path
 
 import torch
 
-from panosuncg.bench import leaderboard_markdown, score
-from panosuncg.bench.reference import write_constant_submission
 from panosuncg.models.options import VARIANTS, load_config
 from panosuncg.models.predict import predict_dataset
 from panosuncg.models.trainer import CHECKPOINT, Trainer
+from panosuncg.scoring import leaderboard_markdown, score
+from panosuncg.scoring.reference import write_constant_submission
 
 
 def parse_sets(items: list[str]) -> dict:

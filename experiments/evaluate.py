@@ -1,7 +1,7 @@
 """Pose scores of a submission for issue 22's Table 2: RPE at consecutive frames and at the
 training stride, each beside the zero-motion floor (a prediction that never moves).
 
-The RPE follows the harness (``panosuncg.bench.pose``, SPEC section 6): per trajectory the
+The RPE follows the harness (``panosuncg.scoring.pose``, SPEC section 6): per trajectory the
 predicted positions are scaled by the least-squares factor of the consecutive relative
 translations, then for pairs (i, i + delta) ``E = Q_rel^-1 P_rel``, RPE-T = |t(E)| (m),
 RPE-R = angle(E) (deg); means are pooled over all pairs of the split.
@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from panosuncg.bench import pose
 from panosuncg.fileio import read_json
 from panosuncg.geometry import read_tum, relative_pose_np
+from panosuncg.scoring import pose
 
 
 def rpe_delta(P: np.ndarray, Q: np.ndarray, delta: int) -> tuple[np.ndarray, np.ndarray]:

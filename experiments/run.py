@@ -29,13 +29,13 @@ sys.path.insert(0, str(HERE))
 
 from evaluate import pose_scores  # noqa: E402
 
-from panosuncg.bench import score  # noqa: E402
-from panosuncg.bench.reference import write_constant_submission  # noqa: E402
 from panosuncg.errors import PanosuncgError  # noqa: E402
 from panosuncg.fileio import read_json, write_json  # noqa: E402
 from panosuncg.models.options import dump_config, load_config  # noqa: E402
 from panosuncg.models.predict import predict_dataset  # noqa: E402
 from panosuncg.models.trainer import Trainer  # noqa: E402
+from panosuncg.scoring import score  # noqa: E402
+from panosuncg.scoring.reference import write_constant_submission  # noqa: E402
 
 DEPTH_METRICS = ("abs_rel", "sq_rel", "rmse", "rmse_log", "delta1", "delta2", "delta3")
 

@@ -36,12 +36,12 @@ def run_demo(out: str | os.PathLike | None = None, *, preset: str = "tiny", chec
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from panosuncg.bench import leaderboard_markdown, score
-    from panosuncg.bench.reference import write_constant_submission
+    from panosuncg.dataset.build import build
+    from panosuncg.dataset.config import load_build_config
     from panosuncg.models.predict import predict_dataset, shipped_weights
     from panosuncg.preview import contact_sheet, first_trajectory, top_down_map
-    from panosuncg.render.build import build
-    from panosuncg.render.config import load_build_config
+    from panosuncg.scoring import leaderboard_markdown, score
+    from panosuncg.scoring.reference import write_constant_submission
 
     if checkpoint is None and not shipped_weights().exists():
         raise PanosuncgError(f"the shipped baseline weights are missing ({shipped_weights()}); reinstall panosuncg")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up everything panosuncg needs on a fresh Debian machine: libLLVM >= 16 for
 # Dr.Jit's CPU backend (through apt when we are root), a virtual environment, the
-# CPU build of torch 2.13.0, and an editable install of the package.
+# CPU build of torch 2.13.0, and an editable install of the package with its full
+# toolkit and test tools (`.[full,dev]`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${VENV:-.venv}"
@@ -35,5 +36,5 @@ PIP="$VENV/bin/pip"
   "$PIP" install -q torch==2.13.0
 }
 echo "[bootstrap] installing panosuncg (editable) and its dependencies"
-"$PIP" install -q -c scripts/constraints.txt -e '.[dev]'
+"$PIP" install -q -c scripts/constraints.txt -e '.[full,dev]'
 touch "$VENV/.bootstrapped"

@@ -4,7 +4,7 @@
 carry random-colour block textures (so photometric warps are informative) through
 the renderer's equirect sensor (:class:`panosuncg.render.renderer.FrameRenderer`):
 path-traced RGB with OIDN, and one ray per pixel centre for depth, normals and labels.
-The manifest follows :mod:`panosuncg.render.manifest` (schema 1).
+The manifest follows :mod:`panosuncg.dataset.manifest` (schema 1).
 
 :func:`shared_tiny_dataset` builds it once per test run, shared by the pytest-xdist
 workers through a file lock. Tests must not modify it: copy it first (:func:`copy_dataset`).

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from panosuncg.dataset import build as build_mod
+from panosuncg.dataset.build import build
+from panosuncg.dataset.config import config_from_dict, load_build_config
+from panosuncg.dataset.manifest import KEYS, read_manifest
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_depth_exr, read_png, sha256_file
-from panosuncg.render import build as build_mod
-from panosuncg.render.build import build
-from panosuncg.render.config import config_from_dict, load_build_config
-from panosuncg.render.manifest import KEYS, read_manifest
 
 CONFIG = """
 name = "t"

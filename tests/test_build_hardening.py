@@ -15,12 +15,12 @@ import pytest
 import test_build
 from test_build import manifest_bytes
 
-from panosuncg.data.check import check_dataset
+from panosuncg.dataset import build as build_mod
+from panosuncg.dataset.build import build, build_lock, estimate
+from panosuncg.dataset.check import check_dataset
+from panosuncg.dataset.config import config_from_dict, load_build_config
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import sha256_file
-from panosuncg.render import build as build_mod
-from panosuncg.render.build import build, build_lock, estimate
-from panosuncg.render.config import config_from_dict, load_build_config
 
 reference = test_build.reference  # the module's in-process build of test_build.CONFIG
 

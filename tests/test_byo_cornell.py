@@ -121,9 +121,9 @@ def test_point_cloud_refuses_a_frame_of_unknown_layout(cornell, tmp_path):
 
 
 def test_build_from_own_scene_files_gives_a_checked_dataset(tmp_path):
-    from panosuncg.data.check import check_dataset
-    from panosuncg.render.build import build
-    from panosuncg.render.config import load_build_config
+    from panosuncg.dataset.build import build
+    from panosuncg.dataset.check import check_dataset
+    from panosuncg.dataset.config import load_build_config
 
     scans = tmp_path / "scans"
     scans.mkdir()

@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from data_fixtures import copy_dataset, rehash, shared_tiny_dataset
 
 from panosuncg.cli import cli
-from panosuncg.data.check import check_dataset
+from panosuncg.dataset.check import check_dataset
 from panosuncg.fileio import read_png, write_depth_exr
 from panosuncg.geometry import read_tum, write_tum
 
@@ -152,7 +152,7 @@ def test_cubemap_dataset(tmp_path):
     """Cubemap strips (the renderer's w x 6w layout) pass; a flipped pose still fails."""
     from data_fixtures import write_tiny_dataset
 
-    from panosuncg.data import PanoSequenceDataset
+    from panosuncg.dataset import PanoSequenceDataset
     from panosuncg.errors import PanosuncgError
 
     root = write_tiny_dataset(tmp_path / "cube", height=64, frames=3, camera="cubemap")

@@ -10,7 +10,7 @@ import pytest
 import torch
 from data_fixtures import copy_dataset, shared_tiny_dataset
 
-from panosuncg.data import PanoSequenceDataset, list_frames, read_manifest, resize_image
+from panosuncg.dataset import PanoSequenceDataset, list_frames, read_manifest, resize_image
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_depth_exr, read_png
 from panosuncg.geometry import equi_to_cube, read_tum, warp_equi

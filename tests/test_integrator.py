@@ -172,7 +172,7 @@ def test_light_sampling_setting_is_validated():
         RenderSettings(light_sampling="nearest")
     from pydantic import ValidationError
 
-    from panosuncg.render.config import RenderSection
+    from panosuncg.dataset.config import RenderSection
 
     with pytest.raises(ValidationError):
         RenderSection(light_sampling="nearest")

@@ -15,6 +15,8 @@ import click
 from panosuncg import __version__
 from panosuncg.errors import PanosuncgError
 
+__all__ = ["cli", "main"]
+
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="panosuncg")

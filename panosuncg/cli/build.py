@@ -29,9 +29,9 @@ def command(config: str, out: str, resume: bool, workers: int | None, scheduler:
         TimeRemainingColumn,
     )
 
+    from panosuncg.dataset.build import build
+    from panosuncg.dataset.config import load_build_config
     from panosuncg.errors import PanosuncgError
-    from panosuncg.render.build import build
-    from panosuncg.render.config import load_build_config
 
     if workers is not None and scheduler is not None:
         raise PanosuncgError("use either --workers or --scheduler, not both")

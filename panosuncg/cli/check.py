@@ -42,7 +42,7 @@ def command(dataset: str, samples: int, max_ratio: float, min_consistent: float,
     from rich.console import Console
     from rich.table import Table
 
-    from panosuncg.data.check import check_dataset
+    from panosuncg.dataset.check import check_dataset
     from panosuncg.errors import PanosuncgError
     from panosuncg.fileio import write_json
 

@@ -28,8 +28,8 @@ import click
 def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers, out, md, csv_path, html_path,
           html_private) -> None:
     """Validate SUBMISSION (directory or .zip) and score it against the dataset at --gt."""
-    from panosuncg.bench import score as run_score
     from panosuncg.errors import PanosuncgError
+    from panosuncg.scoring import score as run_score
 
     if html_private and html_path is None:
         raise PanosuncgError("--html-private needs --html PATH")
@@ -39,7 +39,7 @@ def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers
     click.echo(report.to_markdown(breakdown=False))
     click.echo(f"wrote {out}, {md or out.with_suffix('.md')}, {csv_path or out.with_suffix('.csv')}", err=True)
     if html_path is not None:
-        from panosuncg.bench.html import write_html
+        from panosuncg.scoring.html import write_html
 
         write_html(report, html_path, submission, gt, private=html_private)
         click.echo(f"wrote {html_path}" + (" (PRIVATE: it shows test ground truth; do not publish it)" if html_private else ""), err=True)
@@ -51,8 +51,8 @@ def score(submission, gt, split, align, min_depth, max_depth, seam_cols, workers
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Markdown file to write.")
 def leaderboard(reports, metric, out) -> None:
     """Rank several score REPORT.json files of the same dataset split by one metric."""
-    from panosuncg.bench import leaderboard as make
     from panosuncg.fileio import write_text
+    from panosuncg.scoring import leaderboard as make
 
     text = make(list(reports), metric)
     write_text(out, text)

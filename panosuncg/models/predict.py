@@ -91,7 +91,7 @@ def prepare_rgb(rgb: Tensor, cfg: TrainConfig) -> Tensor:
     Returns:
         cube mode [N, 6, 3, h/2, h/2]; equi mode [N, 3, h, 2h].
     """
-    from panosuncg.data import resize_image  # the training data's resize, so inputs match
+    from panosuncg.dataset import resize_image  # the training data's resize, so inputs match
 
     rgb = resize_image(rgb, cfg.height)
     return equi_to_cube(rgb) if cfg.mode == "cube" else rgb

@@ -4,7 +4,7 @@ A camera moves a few centimetres per frame inside an axis-aligned box (world z u
 depth is the exact range to the walls along each pixel ray and RGB is a smooth
 procedural texture of the 3-D hit point, so a correctly warped pair matches exactly
 up to interpolation (a convex room has no occlusions). Items have the format of
-:class:`panosuncg.data.PanoSequenceDataset`; :func:`write_synthetic_dataset` writes the
+:class:`panosuncg.dataset.PanoSequenceDataset`; :func:`write_synthetic_dataset` writes the
 same rooms in the SPEC section 5 layout (RGB, depth, poses) for prediction and scoring.
 """
 
@@ -151,10 +151,10 @@ def write_synthetic_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | 
     Args:
         n_scenes: rooms per split, default ``{"train": 2, "val": 1, "test": 1}``.
     Returns:
-        The dataset root, readable by :class:`panosuncg.data.PanoSequenceDataset` and the scorer.
+        The dataset root, readable by :class:`panosuncg.dataset.PanoSequenceDataset` and the scorer.
     """
+    from panosuncg.dataset.manifest import make_manifest
     from panosuncg.fileio import sha256_file, write_depth_exr, write_json, write_png
-    from panosuncg.render.manifest import make_manifest
     from panosuncg.trajectories.noise import noise_model, noise_seed, noisy_poses
 
     root = Path(root)

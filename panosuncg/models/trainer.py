@@ -92,7 +92,7 @@ def make_dataset(cfg: TrainConfig, split: str = "train") -> Dataset:
         from panosuncg.models.synthetic import SyntheticRoomDataset
 
         return SyntheticRoomDataset(cfg.synthetic_scenes, 12, cfg.snippet, cfg.height, mode, cfg.seed, split)
-    from panosuncg.data import PanoSequenceDataset
+    from panosuncg.dataset import PanoSequenceDataset
 
     ds = PanoSequenceDataset(cfg.dataset, split=split, snippet=cfg.snippet, stride=cfg.stride, height=cfg.height, mode=mode, cache=cfg.cache)
     if len(ds) == 0:

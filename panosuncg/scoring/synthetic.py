@@ -110,8 +110,8 @@ def write_submission(
             the ground truth with its invalid pixels set to 1 m (a perfect prediction).
         poses: ``f(T_wc [N, 4, 4], key) -> T_wc`` written as ``poses.txt``; default identity.
     """
-    from panosuncg.bench.gt import load_ground_truth
     from panosuncg.geometry import write_tum
+    from panosuncg.scoring.gt import load_ground_truth
 
     gt = load_ground_truth(gt_root, split)
     out = Path(out)

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.bench.problems import Problems
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_depth_exr, read_json, sha256_file
+from panosuncg.scoring.problems import Problems
 
 MANIFEST = "dataset.json"
 FRAME_RE = re.compile(r"([0-9]{6})\.exr")  # full match, ASCII digits

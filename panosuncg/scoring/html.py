@@ -23,13 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.bench.gt import load_ground_truth
-from panosuncg.bench.metrics import NAMES, image_metrics
-from panosuncg.bench.report import Report
-from panosuncg.bench.scoring import load_prediction, size_limits
-from panosuncg.bench.submission import open_submission
-from panosuncg.bench.validate import FrameFile
 from panosuncg.fileio import read_depth_exr, write_text
+from panosuncg.scoring.gt import load_ground_truth
+from panosuncg.scoring.metrics import NAMES, image_metrics
+from panosuncg.scoring.report import Report
+from panosuncg.scoring.scoring import load_prediction, size_limits
+from panosuncg.scoring.submission import open_submission
+from panosuncg.scoring.validate import FrameFile
 
 _FRAME = re.compile(r"(?P<key>[^/]+/[^/]+)/depth/(?P<index>[0-9]{6})\.(npy|exr)")  # full match, ASCII digits
 PRIVATE_BANNER = ("PRIVATE: this page shows ground-truth depth and error maps of the test set. "
@@ -38,7 +38,7 @@ PRIVATE_BANNER = ("PRIVATE: this page shows ground-truth depth and error maps of
 
 def _layout(src, rel: str) -> str:
     """``"cube"`` for a [6, w, w] prediction, else ``"equi"`` (from the array header)."""
-    from panosuncg.bench.submission import read_header
+    from panosuncg.scoring.submission import read_header
 
     return "cube" if len(read_header(src, rel).shape) == 3 else "equi"
 
@@ -166,7 +166,7 @@ _ESCAPED = re.compile(r"\\(.)")
 
 
 def _md_text(s: str) -> str:
-    """Markdown inline text (as :func:`panosuncg.bench.report.md_escape` writes it) -> HTML text."""
+    """Markdown inline text (as :func:`panosuncg.scoring.report.md_escape` writes it) -> HTML text."""
     return html.escape(_ESCAPED.sub(r"\1", s))
 
 

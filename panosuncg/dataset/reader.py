@@ -12,7 +12,7 @@ import torch
 from torch import Tensor
 from torch.utils.data import Dataset
 
-from panosuncg.data.manifest import (
+from panosuncg.dataset.manifest import (
     REQUIRED_MODALITIES,
     frame_path,
     list_frames,
@@ -20,7 +20,7 @@ from panosuncg.data.manifest import (
     scene_trajectories,
     split_scenes,
 )
-from panosuncg.data.transforms import resize_image, resize_nearest
+from panosuncg.dataset.transforms import resize_image, resize_nearest
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import atomic_path, read_depth_exr, read_normal_exr, read_png
 from panosuncg.geometry import equi_to_cube, invert_pose_np, read_tum
@@ -58,7 +58,7 @@ class PanoSequenceDataset(Dataset):
       in the target camera frame (not the face frame); ``"semantic"``, ``"instance"``
       int64 [1, H, W] (cube: [6, 1, w, w]); all of the target frame.
 
-    Resizing to ``height`` (see :mod:`panosuncg.data.transforms`): RGB by pixel-block
+    Resizing to ``height`` (see :mod:`panosuncg.dataset.transforms`): RGB by pixel-block
     area averaging (antialiased bilinear for non-integer factors), depth, normals and
     labels by nearest neighbour; ``valid`` is recomputed from the resized depth. Cube
     mode converts the resized equirect frame (the geometry module's ``equi_to_cube``:

@@ -2,7 +2,7 @@
 
 JSON schema 1::
 
-    {"schema": 1, "harness": {"name": "panosuncg.bench", "version": ...},
+    {"schema": 1, "harness": {"name": "panosuncg.scoring", "version": ...},
      "method": str, "meta": {...meta.json...},
      "submission": {"path", "format": "dir"|"zip", "depth": bool, "poses": bool, "ignored_files": [...]},
      "dataset": {"root", "split", "manifest_sha256", "trajectories", "frames"},
@@ -14,7 +14,7 @@ JSON schema 1::
                      "ate", "ate_mean", "ate_median"},
                      "per_trajectory": {key: {"pairs", "scale", "metrics"}}}}
 
-Depth metric names are :data:`panosuncg.bench.metrics.NAMES`; ``rpe_t``/``rpe_r`` are
+Depth metric names are :data:`panosuncg.scoring.metrics.NAMES`; ``rpe_t``/``rpe_r`` are
 means over all consecutive pairs (metres / degrees), ``ate`` the RMSE (metres).
 """
 
@@ -29,9 +29,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from panosuncg import __version__
-from panosuncg.bench.metrics import NAMES, higher_is_better
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import json_text, read_json, write_text
+from panosuncg.scoring.metrics import NAMES, higher_is_better
 
 SCHEMA = 1
 POSE_NAMES = ("rpe_t", "rpe_t_rmse", "rpe_t_median", "rpe_r", "rpe_r_rmse", "rpe_r_median", "ate", "ate_mean", "ate_median")
@@ -61,7 +61,7 @@ def md_escape(text: str) -> str:
     escapes, and the characters that open emphasis, code, links, HTML, entities, table
     cells or math backslash-escaped (CommonMark), so a method name cannot add headings,
     rows, links or HTML. Meant for text inside a table cell or after ``## ``."""
-    from panosuncg.bench.submission import printable
+    from panosuncg.scoring.submission import printable
 
     return _MD_SPECIAL.sub(r"\\\1", printable(text))
 
@@ -113,7 +113,7 @@ class Report:
     depth: dict | None = None
     pose: dict | None = None
     schema: int = SCHEMA
-    harness: dict = field(default_factory=lambda: {"name": "panosuncg.bench", "version": __version__})
+    harness: dict = field(default_factory=lambda: {"name": "panosuncg.scoring", "version": __version__})
 
     # ------------------------------------------------------------ access
 

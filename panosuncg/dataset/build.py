@@ -10,7 +10,7 @@ sha256 of the files they own:
 
 The driver submits a scene's plan when its scene is done and its frame chunks when the
 plan is done, retries failed tasks (``compute.retries``), keeps going with the rest, and
-writes ``splits/`` and ``dataset.json`` (:mod:`panosuncg.render.manifest`) at the end.
+writes ``splits/`` and ``dataset.json`` (:mod:`panosuncg.dataset.manifest`) at the end.
 ``--resume`` reruns the same graph: finished files are kept, missing ones are made, and
 the manifest is identical to an uninterrupted build because every output is a pure
 function of the config (llvm_ad_rgb renders are bit-deterministic). Before it starts, a
@@ -47,10 +47,10 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from panosuncg.dataset.config import BuildConfig
+from panosuncg.dataset.manifest import MANIFEST, make_manifest
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_json, sha256_file, write_json, write_text
-from panosuncg.render.config import BuildConfig
-from panosuncg.render.manifest import MANIFEST, make_manifest
 
 STATE = ".build.json"
 STAGING = ".staging"

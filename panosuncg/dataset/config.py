@@ -4,7 +4,7 @@ Presets live in ``panosuncg/presets/build_<name>.toml`` (``tiny``, ``small``, ``
 ``panosuncg``). ``CONFIG`` on the command line is a preset name or a TOML path. Unknown
 keys, wrong types (strictly: ``height = "64"`` or ``spp = 1e9`` is not an integer) and
 values outside the ranges below raise one :class:`PanosuncgError` naming the file and
-the dotted key; :func:`panosuncg.render.build.estimate` then checks memory and disk
+the dotted key; :func:`panosuncg.dataset.build.estimate` then checks memory and disk
 before anything is written. Example::
 
     name = "tiny"

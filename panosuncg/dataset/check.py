@@ -3,7 +3,7 @@
 :func:`check_dataset` never stops at the first problem; it returns a
 :class:`CheckReport` listing every problem it found, each naming the file or key:
 
-1. the manifest parses (:func:`panosuncg.data.manifest.read_manifest`);
+1. the manifest parses (:func:`panosuncg.dataset.manifest.read_manifest`);
 2. every file listed in ``files`` exists and matches its sha256; nothing is unlisted;
 3. ``splits/*.txt`` agree with the manifest and are disjoint by scene; every scene of a
    split has ``scene.json``, ``scene.glb`` and at least one trajectory;
@@ -15,7 +15,7 @@
    "B", unit length where depth is valid; semantic (ids in the class table) and
    instance uint16 [H, W] (for cubemap trajectories [w, 6w], the faces side by side in
    the paper's order, as the renderer writes them);
-6. geometric consistency (:mod:`panosuncg.data.consistency`): for ``samples`` pairs per
+6. geometric consistency (:mod:`panosuncg.dataset.consistency`): for ``samples`` pairs per
    trajectory, frame t+1 is warped into frame t with the ground-truth depth and pose
    (cubemap frames are first converted to equirect at height 2w); a pair fails when
    ``ratio`` (error with the ground truth / least error with a perturbed pose) exceeds
@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.data.consistency import pair_consistency
-from panosuncg.data.manifest import EXT, MANIFEST, SPLITS, read_manifest, read_split_file
+from panosuncg.dataset.consistency import pair_consistency
+from panosuncg.dataset.manifest import EXT, MANIFEST, SPLITS, read_manifest, read_split_file
 from panosuncg.errors import PanosuncgError, Problem
 from panosuncg.fileio import read_json, read_png, sha256_file
 from panosuncg.geometry import read_tum, relative_pose_np

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import os
 
-from panosuncg.bench.report import (
+from panosuncg.errors import PanosuncgError
+from panosuncg.scoring.report import (
     TABLE1_COLUMNS,
     TABLE2_COLUMNS,
     Report,
@@ -12,8 +13,7 @@ from panosuncg.bench.report import (
     md_escape,
     metric_direction,
 )
-from panosuncg.bench.submission import printable
-from panosuncg.errors import PanosuncgError
+from panosuncg.scoring.submission import printable
 
 
 def rank(reports: list[Report], metric: str = "abs_rel") -> list[tuple[int | None, Report]]:

@@ -6,7 +6,7 @@ encryption, no duplicates, bounded entry count and expanded size). Directory
 submissions may not contain symbolic links or hard-linked files: each file is
 opened component by component with ``O_NOFOLLOW``, refused when its link count is
 over one, and read from the descriptor that was checked. Every read is capped
-(:data:`META_MAX_BYTES`, :func:`panosuncg.bench.validate.poses_max_bytes`,
+(:data:`META_MAX_BYTES`, :func:`panosuncg.scoring.validate.poses_max_bytes`,
 :data:`OTHER_MAX_BYTES`, and a frame's expected size), so nothing a submitter sends
 is read into memory beyond what a valid submission needs. ``.npy`` files are parsed
 header first (never with pickle) and EXRs header first (one part, flat, ``Y`` only,
@@ -31,8 +31,8 @@ from typing import BinaryIO, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from panosuncg.bench.problems import Problems
 from panosuncg.errors import PanosuncgError
+from panosuncg.scoring.problems import Problems
 
 META = "meta.json"
 META_MAX_BYTES = 64 << 10

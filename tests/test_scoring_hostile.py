@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panosuncg.bench import leaderboard_markdown, score
-from panosuncg.bench.html import write_html
-from panosuncg.bench.problems import Problems
-from panosuncg.bench.report import Report
-from panosuncg.bench.submission import META_MAX_BYTES, DirSource
-from panosuncg.bench.synthetic import write_submission, write_synthetic_dataset
 from panosuncg.errors import PanosuncgError
+from panosuncg.scoring import leaderboard_markdown, score
+from panosuncg.scoring.html import write_html
+from panosuncg.scoring.problems import Problems
+from panosuncg.scoring.report import Report
+from panosuncg.scoring.submission import META_MAX_BYTES, DirSource
+from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
 
 KEY = "scene_00001/traj_00"
 H = 8
@@ -216,10 +216,10 @@ def test_scoring_memory_is_bounded_whatever_is_sent(gt_root, good, tmp_path):
     hostile.append(z)
     script = textwrap.dedent(f"""
         import sys
-        from panosuncg.bench import score
-        from panosuncg.bench.scoring import memory_bound
-        from panosuncg.bench.gt import load_ground_truth
-        from panosuncg.render.build import peak_rss_mib
+        from panosuncg.scoring import score
+        from panosuncg.scoring.scoring import memory_bound
+        from panosuncg.scoring.gt import load_ground_truth
+        from panosuncg.dataset.build import peak_rss_mib
         from panosuncg.errors import PanosuncgError
         score({str(good)!r}, {str(gt_root)!r}, workers=2)  # warm: every library loaded
         base = peak_rss_mib()

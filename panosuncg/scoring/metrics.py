@@ -51,11 +51,9 @@ def higher_is_better(name: str) -> bool:
 
 @functools.cache
 def _row_weights(height: int, width: int) -> np.ndarray:
-    import torch
-
-    from panosuncg.geometry import cos_latitude_weights
-
-    return cos_latitude_weights(height, width, dtype=torch.float64)[:, 0].numpy()
+    """cos(latitude) of each row's pixel centres, [H] float64 (SPEC section 1's lat)."""
+    v = np.arange(height, dtype=np.float64)
+    return np.cos(math.pi * (v + 0.5) / height - math.pi / 2)
 
 
 def image_metrics(

@@ -20,13 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.bench import metrics, pose
-from panosuncg.bench.gt import GroundTruth, load_ground_truth
-from panosuncg.bench.problems import MAX_PROBLEMS, Problems
-from panosuncg.bench.report import Report
-from panosuncg.bench.submission import Source, frame_max_bytes, open_submission, read_array
-from panosuncg.bench.validate import FrameFile, Plan, check_dtype, validate_submission
 from panosuncg.errors import PanosuncgError
+from panosuncg.scoring import metrics, pose
+from panosuncg.scoring.gt import GroundTruth, load_ground_truth
+from panosuncg.scoring.problems import MAX_PROBLEMS, Problems
+from panosuncg.scoring.report import Report
+from panosuncg.scoring.submission import Source, frame_max_bytes, open_submission, read_array
+from panosuncg.scoring.validate import FrameFile, Plan, check_dtype, validate_submission
 
 NPY_HEADER_MAX = 4096
 
@@ -80,7 +80,11 @@ def load_prediction(src: Source, ff: FrameFile, height: int, width: int) -> np.n
     if reason := check_values(p):
         raise PanosuncgError(reason, src.display(ff.rel))
     if ff.layout == "cube":
-        import torch
+        try:
+            import torch
+        except ImportError:  # the scoring-only install scores equirect submissions
+            raise PanosuncgError("cube-layout depth needs torch: pip install 'panosuncg[full]'",
+                                 src.display(ff.rel)) from None
 
         from panosuncg.geometry import cube_to_equi
 

@@ -7,7 +7,7 @@ frame given twice, extra frames, missing frames); every depth file's header (sha
 [H, W] or cubemap [6, H/2, H/2], dtype float32, ``.npy`` size consistent with its
 header, never pickle); every ``poses.txt`` (TUM syntax, one pose per frame,
 strictly increasing timestamps). Pixel values (NaN, inf, <= 0, and an EXR's
-pixel type) are checked when each frame is read (see :mod:`panosuncg.bench.scoring`).
+pixel type) are checked when each frame is read (see :mod:`panosuncg.scoring.scoring`).
 
 Frames are paired with the ground truth by file name only (``NNNNNN`` = frame
 index), predicted poses by line order (line i = frame i).
@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.bench.gt import GroundTruth
-from panosuncg.bench.problems import Problems
-from panosuncg.bench.submission import (
+from panosuncg.errors import PanosuncgError
+from panosuncg.scoring.gt import GroundTruth
+from panosuncg.scoring.problems import Problems
+from panosuncg.scoring.submission import (
     META,
     OTHER_MAX_BYTES,
     Meta,
@@ -35,7 +36,6 @@ from panosuncg.bench.submission import (
     read_header,
     read_meta,
 )
-from panosuncg.errors import PanosuncgError
 
 FRAME_RE = re.compile(r"([0-9]{6})\.(npy|exr)")  # ASCII digits, matched against the whole name
 DTYPE = np.dtype(np.float32)

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from panosuncg.bench.gt import load_ground_truth
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import atomic_path, write_json
 from panosuncg.geometry import write_tum
+from panosuncg.scoring.gt import load_ground_truth
 
 
 def write_constant_submission(gt_root: str | os.PathLike, out: str | os.PathLike, split: str = "test", depth_m: float = 1.0) -> Path:

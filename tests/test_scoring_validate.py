@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panosuncg.bench import score
-from panosuncg.bench.synthetic import write_submission, write_synthetic_dataset
 from panosuncg.errors import PanosuncgError
+from panosuncg.scoring import score
+from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
 
 KEY = "scene_00001/traj_00"  # test split of the fixture: scene_00001, scene_00002 (train: scene_00000)
 H, W = 8, 16
@@ -124,7 +124,7 @@ def test_bad_values(sub, gt_root, value, message):
 
 
 def test_bad_values_in_invalid_gt_pixels_are_still_rejected(sub, gt_root):
-    from panosuncg.bench.gt import load_ground_truth
+    from panosuncg.scoring.gt import load_ground_truth
 
     g = load_ground_truth(gt_root).read_depth(KEY, 1)
     a = np.load(frame(sub))
@@ -290,7 +290,7 @@ def test_zip_slip_is_refused_and_writes_nothing(good, gt_root, tmp_path, monkeyp
 
 
 def test_zip_size_and_entry_limits(good, gt_root, tmp_path, monkeypatch):
-    from panosuncg.bench import scoring
+    from panosuncg.scoring import scoring
 
     z = make_zip(good, tmp_path / "big.zip", extra=[("notes.txt", b"\0" * (1 << 20))])
     monkeypatch.setattr(scoring, "size_limits", lambda gt: (1 << 20, 10))

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from panosuncg.bench import score
-from panosuncg.bench.html import worst_frames, write_html
-from panosuncg.bench.reference import write_constant_submission
-from panosuncg.bench.synthetic import write_submission, write_synthetic_dataset
+from panosuncg.scoring import score
+from panosuncg.scoring.html import worst_frames, write_html
+from panosuncg.scoring.reference import write_constant_submission
+from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
 
 
 def test_worst_frames_finds_the_corrupted_frame_and_page_embeds_it(tmp_path):

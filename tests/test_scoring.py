@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panosuncg.bench import Report, image_metrics, leaderboard_markdown, rank, score
-from panosuncg.bench.metrics import NAMES
-from panosuncg.bench.pose import ate_errors, lsq_scale, rpe, scale_positions, umeyama_sim3
-from panosuncg.bench.synthetic import synthetic_poses, write_submission, write_synthetic_dataset
 from panosuncg.errors import PanosuncgError
 from panosuncg.geometry import cube_to_equi_np, equi_to_cube_np, make_pose
+from panosuncg.scoring import Report, image_metrics, leaderboard_markdown, rank, score
+from panosuncg.scoring.metrics import NAMES
+from panosuncg.scoring.pose import ate_errors, lsq_scale, rpe, scale_positions, umeyama_sim3
+from panosuncg.scoring.synthetic import synthetic_poses, write_submission, write_synthetic_dataset
 
 
 def m(values: np.ndarray) -> dict[str, float]:
@@ -197,7 +197,7 @@ def test_rpe_matches_evo(relative):
         r.process_data((_evo_traj(Q), est))
         np.testing.assert_allclose(ours, r.error, rtol=1e-9, atol=1e-9)
     if relative:
-        from panosuncg.bench.pose import relative_motions
+        from panosuncg.scoring.pose import relative_motions
 
         tp, tq = relative_motions(P)[:, :3, 3], relative_motions(Q)[:, :3, 3]
         cost = [np.sum((x * tp - tq) ** 2) for x in (s * 0.99, s, s * 1.01)]
@@ -348,7 +348,7 @@ def test_cubemap_and_exr_predictions(gt_root, tmp_path):
     write_depth_exr(sub / key / "depth" / "000002.exr", np.load(sub / key / "depth" / "000002.npy"))
     (sub / key / "depth" / "000002.npy").unlink()
     r = score(sub, gt_root)
-    from panosuncg.bench.gt import load_ground_truth
+    from panosuncg.scoring.gt import load_ground_truth
 
     g = load_ground_truth(gt_root).read_depth(key, i)
     expected = image_metrics(cube_to_equi_np(cube, mode="nearest"), g)[0]
@@ -422,7 +422,7 @@ def test_synthetic_poses_are_smooth():
 
 @pytest.mark.parametrize("n", [1, 2, 7, 1000, 1001])
 def test_median_matches_numpy_for_positive_and_signed_arrays(n):
-    from panosuncg.bench.metrics import _median
+    from panosuncg.scoring.metrics import _median
 
     rng = np.random.default_rng(n)
     for x in (rng.lognormal(size=n).astype(np.float32), rng.standard_normal(n).astype(np.float32), rng.integers(1, 4, n).astype(np.float32)):

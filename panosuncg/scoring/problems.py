@@ -24,7 +24,7 @@ class Problems:
 
     def add(self, path: str, message: str) -> None:
         """Record one problem; non-printable characters (a newline in a file name) are escaped."""
-        from panosuncg.bench.submission import printable
+        from panosuncg.scoring.submission import printable
 
         if len(self.items) < self.limit:
             self.items.append(Problem(printable(str(path)), printable(message)))

@@ -1,11 +1,33 @@
-"""Reading a built dataset's layout (SPEC section 5): the manifest, splits and frame files.
+"""``dataset.json``: the manifest of a built dataset (SPEC section 5), schema version 1.
 
-``dataset.json`` (schema 1, written by :mod:`panosuncg.render.manifest`) holds
-``schema, generator, config, resolved, classes, splits, scenes, trajectories, modalities,
-files``;
-``trajectories`` maps ``"scene/traj"`` to ``{"frames", "height", "width", "camera"}`` and
-``files`` maps every other file's root-relative path to its sha256. Every function
-here raises :class:`PanosuncgError` naming the file or key and what is wrong.
+Keys (all always present)::
+
+    {
+      "schema": 1,
+      "generator": {"name": "panosuncg", "version": "0.1.0"},
+      "config": {...},                 # the full BuildConfig (panosuncg.dataset.config)
+      "resolved": {"scene": {...}, "trajectory": {...}},  # SceneConfig / TrajectoryConfig
+                                       # the build used, presets expanded
+      "classes": [{"id": 0, "name": "unknown"}, ...],     # semantic class table
+      "splits": {"train": ["scene_00000", ...], "val": [...], "test": [...]},
+      "scenes": {"scene_00000": {"seed": 0, "split": "train",
+                                 "trajectories": ["traj_00", ...]}},
+      "trajectories": {"scene_00000/traj_00": {"frames": 8, "height": 64, "width": 128,
+                                              "camera": "equirect"}},
+      "modalities": ["rgb", "depth", "normal", "semantic", "instance"],
+      "files": {"scene_00000/traj_00/rgb/000000.png": "<sha256 hex>", ...}
+    }
+
+``files`` lists every file of the dataset except ``dataset.json`` itself, by path
+relative to the dataset root with ``/`` separators. For ``camera = "cubemap"`` frames
+are ``height/2 x 3*height`` strips of six faces (``width`` = 6 * face size) in the
+paper's order. The manifest holds no timings or host names, so two builds of the same
+config give byte-identical manifests when their files are identical.
+
+Reading (:func:`read_manifest`) validates the structure, not the files it lists; the
+layout helpers (:func:`frame_path`, :func:`list_frames`, :func:`split_scenes`, ...) find
+the frame files. Every reader raises :class:`PanosuncgError` naming the file or key and
+what is wrong.
 """
 
 from __future__ import annotations
@@ -14,9 +36,51 @@ import os
 import re
 from pathlib import Path
 
+from panosuncg import __version__
 from panosuncg.errors import PanosuncgError
-from panosuncg.render.manifest import MANIFEST
-from panosuncg.render.manifest import read_manifest as _read_keys
+from panosuncg.fileio import read_json
+
+SCHEMA_VERSION = 1
+MANIFEST = "dataset.json"
+KEYS = ("schema", "generator", "config", "resolved", "classes", "splits", "scenes", "trajectories", "modalities", "files")
+
+
+def make_manifest(
+    config: dict,
+    resolved: dict,
+    classes: list[dict],
+    splits: dict[str, list[str]],
+    scenes: dict[str, dict],
+    trajectories: dict[str, dict],
+    modalities: list[str],
+    files: dict[str, str],
+) -> dict:
+    """Assemble a schema-1 manifest (see module docstring); ``files`` is sorted by path."""
+    return {
+        "schema": SCHEMA_VERSION,
+        "generator": {"name": "panosuncg", "version": __version__},
+        "config": config,
+        "resolved": resolved,
+        "classes": classes,
+        "splits": {k: list(splits.get(k, [])) for k in ("train", "val", "test")},
+        "scenes": scenes,
+        "trajectories": trajectories,
+        "modalities": list(modalities),
+        "files": dict(sorted(files.items())),
+    }
+
+
+def _read_keys(dataset: str | os.PathLike) -> dict:
+    """Load ``DATASET/dataset.json`` and check it is a mapping with every key and schema 1."""
+    path = Path(dataset) / MANIFEST
+    m = read_json(path)
+    missing = [k for k in KEYS if k not in m]
+    if missing:
+        raise PanosuncgError(f"manifest lacks keys {missing}", path)
+    if m["schema"] != SCHEMA_VERSION:
+        raise PanosuncgError(f"manifest schema {m['schema']} is not supported (expected {SCHEMA_VERSION})", path)
+    return m
+
 
 SPLITS = ("train", "val", "test")
 EXT = {"rgb": "png", "depth": "exr", "normal": "exr", "semantic": "png", "instance": "png"}
@@ -36,7 +100,7 @@ def _is_int(x, lo: int = 0) -> bool:
 
 def read_manifest(root: str | os.PathLike) -> dict:
     """Load ``root/dataset.json`` and validate its structure (not the files it lists):
-    :func:`panosuncg.render.manifest.read_manifest`'s key and schema check, then the types
+    :func:`_read_keys`, then the types
     and values of ``splits``, ``classes``, ``modalities``, ``trajectories`` and ``files``.
 
     Returns:
