@@ -51,9 +51,14 @@ def higher_is_better(name: str) -> bool:
 
 @functools.cache
 def _row_weights(height: int, width: int) -> np.ndarray:
-    """cos(latitude) of each row's pixel centres, [H] float64 (SPEC section 1's lat)."""
+    """cos(latitude) of each row's pixel centres, [H] float64 (SPEC section 1's lat).
+
+    A column of an [H, W] array, as the torch-computed weights were: BLAS sums a strided
+    vector in another order than a contiguous one, and the reported scores stay bitwise.
+    """
     v = np.arange(height, dtype=np.float64)
-    return np.cos(math.pi * (v + 0.5) / height - math.pi / 2)
+    lat = math.pi * (v + 0.5) / height - math.pi / 2
+    return np.ascontiguousarray(np.broadcast_to(np.cos(lat)[:, None], (height, width)))[:, 0]
 
 
 def image_metrics(

@@ -2,7 +2,7 @@
 
 JSON schema 1::
 
-    {"schema": 1, "harness": {"name": "panosuncg.scoring", "version": ...},
+    {"schema": 1, "harness": {"name": "panosuncg.bench", "version": ...},
      "method": str, "meta": {...meta.json...},
      "submission": {"path", "format": "dir"|"zip", "depth": bool, "poses": bool, "ignored_files": [...]},
      "dataset": {"root", "split", "manifest_sha256", "trajectories", "frames"},
@@ -113,7 +113,8 @@ class Report:
     depth: dict | None = None
     pose: dict | None = None
     schema: int = SCHEMA
-    harness: dict = field(default_factory=lambda: {"name": "panosuncg.scoring", "version": __version__})
+    # The harness's id in reports, kept from its old package name so reports stay comparable.
+    harness: dict = field(default_factory=lambda: {"name": "panosuncg.bench", "version": __version__})
 
     # ------------------------------------------------------------ access
 
