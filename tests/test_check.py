@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from data_fixtures import copy_dataset, rehash, shared_tiny_dataset
+from data_fixtures import copy_dataset, rehash
 
 from panosuncg.cli import cli
 from panosuncg.dataset.check import check_dataset
@@ -15,11 +15,6 @@ from panosuncg.fileio import read_png, write_depth_exr
 from panosuncg.geometry import read_tum, write_tum
 
 TRAJ = "scene_00000/traj_01"
-
-
-@pytest.fixture(scope="session")
-def tiny_dataset(tmp_path_factory, worker_id):
-    return shared_tiny_dataset(tmp_path_factory, worker_id)
 
 
 @pytest.fixture

@@ -8,7 +8,7 @@ import shutil
 import numpy as np
 import pytest
 import torch
-from data_fixtures import copy_dataset, shared_tiny_dataset
+from data_fixtures import copy_dataset
 
 from panosuncg.dataset import PanoSequenceDataset, list_frames, read_manifest, resize_image
 from panosuncg.errors import PanosuncgError
@@ -16,11 +16,6 @@ from panosuncg.fileio import read_depth_exr, read_png
 from panosuncg.geometry import equi_to_cube, read_tum, warp_equi
 
 H = 64
-
-
-@pytest.fixture(scope="session")
-def tiny_dataset(tmp_path_factory, worker_id):
-    return shared_tiny_dataset(tmp_path_factory, worker_id)
 
 
 def test_item_shapes_dtypes_and_values(tiny_dataset):

@@ -53,9 +53,8 @@ def test_uniform_choice_is_mitsubas_path(apartment):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
 
 
-def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
+def test_light_grid_is_a_distribution_favouring_the_local_light(apartment, mi):
     _, d, T = apartment
-    mi = mitsuba()
     sc = load(d, T, "panosuncg_path")
     g = light_grid(mi, sc, uniform_fraction=0.15)
     n = g["n"]
@@ -86,9 +85,8 @@ def test_light_grid_is_a_distribution_favouring_the_local_light(apartment):
     assert panels == 2
 
 
-def test_grid_keeps_the_mean_and_lowers_noise(apartment):
+def test_grid_keeps_the_mean_and_lowers_noise(apartment, mi):
     _, d, T = apartment
-    mi = mitsuba()
     ref_scene = load(d, T, "path", height=32, spp=64)
     ref = np.mean([render(ref_scene, 100 + k) for k in range(8)], axis=0)  # 512 spp
     uniform, grid = load(d, T, "panosuncg_path", height=32, spp=16), load(d, T, "panosuncg_path", height=32, spp=16)
@@ -102,9 +100,8 @@ def test_grid_keeps_the_mean_and_lowers_noise(apartment):
     assert noise["grid"] < 0.8 * noise["uniform"], noise
 
 
-def test_emitter_triangles_partition_each_emitter_by_area(apartment):
+def test_emitter_triangles_partition_each_emitter_by_area(apartment, mi):
     _, d, T = apartment
-    mi = mitsuba()
     sc = load(d, T, "panosuncg_path")
     t = emitter_triangles(mi, sc)
     emitters = sc.emitters()
@@ -119,11 +116,10 @@ def test_emitter_triangles_partition_each_emitter_by_area(apartment):
     assert emitter_triangles(mi, load(scenes.to_mitsuba(apartment[0], environment=True), T, "panosuncg_path")) is None
 
 
-def test_triangle_table_samples_are_mitsubas(apartment):
+def test_triangle_table_samples_are_mitsubas(apartment, mi):
     """The table reproduces ``emitter.sample_direction`` sample for sample, so the image with
     it equals the image with Mitsuba's emitter calls (same grid, same seed)."""
     _, d, T = apartment
-    mi = mitsuba()
     import drjit as dr
 
     sc = load(d, T, "panosuncg_path")

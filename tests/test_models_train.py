@@ -88,10 +88,11 @@ def test_incremental_training_doubles_the_subset(tmp_path):
 
 
 @pytest.mark.parametrize("variant", ["single_pose", "equi", "noisy_pose_gt"])
-def test_variants_train(tmp_path, variant):
+def test_variants_train(tmp_path, variant, device):
     summary = Trainer(tiny(variant=variant, max_steps=2), tmp_path / variant).train(progress=False)
     assert np.isfinite(summary["loss"])
-    model, cfg = load_model(tmp_path / variant, device="cpu")
+    model, cfg = load_model(tmp_path / variant, device=device)
+    assert next(model.parameters()).device.type == device
     assert cfg.variant == variant and model.mode == ("equi" if variant == "equi" else "cube")
 
 
@@ -104,7 +105,7 @@ def test_chain_poses_recovers_trajectory():
 
 
 @pytest.fixture(scope="module")
-def tiny_dataset(tmp_path_factory):
+def synthetic_dataset(tmp_path_factory):
     return write_synthetic_dataset(tmp_path_factory.mktemp("ds"), {"train": 1, "test": 2}, frames=5, height=32)
 
 
@@ -115,11 +116,11 @@ def tiny_run(tmp_path_factory):
     return out
 
 
-def test_predict_writes_a_valid_submission(tiny_dataset, tiny_run, tmp_path):
-    out = predict_dataset(tiny_dataset, tmp_path / "sub", tiny_run, device="cpu", progress=False)
+def test_predict_writes_a_valid_submission(synthetic_dataset, tiny_run, tmp_path, device):
+    out = predict_dataset(synthetic_dataset, tmp_path / "sub", tiny_run, device=device, progress=False)
     meta = json.loads((out / "meta.json").read_text())
     assert meta["depth_scale"] == "relative" and meta["method"].startswith("panosuncg-baseline/full")
-    manifest = json.loads((tiny_dataset / "dataset.json").read_text())
+    manifest = json.loads((synthetic_dataset / "dataset.json").read_text())
     for scene in manifest["splits"]["test"]:
         tdir = out / scene / "traj_00"
         depth = [np.load(tdir / "depth" / f"{f:06d}.npy", allow_pickle=False) for f in range(5)]
@@ -128,14 +129,14 @@ def test_predict_writes_a_valid_submission(tiny_dataset, tiny_run, tmp_path):
         assert len(ts) == 5 and np.allclose(T[0], np.eye(4)) and np.allclose(ts, np.arange(5) / 5.0)
     assert not (out / manifest["splits"]["train"][0]).exists()
     with pytest.raises(PanosuncgError, match="not empty"):
-        predict_dataset(tiny_dataset, out, tiny_run, device="cpu", progress=False)
+        predict_dataset(synthetic_dataset, out, tiny_run, device=device, progress=False)
 
 
-def test_cli_train_and_predict_zip(tiny_dataset, tmp_path):
+def test_cli_train_and_predict_zip(synthetic_dataset, tmp_path):
     runner = CliRunner()
     res = runner.invoke(cli, ["train", "tiny", "--out", str(tmp_path / "run"), "--max-steps", "2", "--quiet"])
     assert res.exit_code == 0, res.output
-    res = runner.invoke(cli, ["predict", str(tiny_dataset), "--checkpoint", str(tmp_path / "run" / "checkpoint.pt"), "--out", str(tmp_path / "sub.zip"), "--quiet"])
+    res = runner.invoke(cli, ["predict", str(synthetic_dataset), "--checkpoint", str(tmp_path / "run" / "checkpoint.pt"), "--out", str(tmp_path / "sub.zip"), "--quiet"])
     assert res.exit_code == 0, res.output
     import zipfile
 

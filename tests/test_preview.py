@@ -1,20 +1,13 @@
 """Pictures: contact sheets and fused point clouds (world coordinates prove the poses)."""
 
 import numpy as np
-import pytest
 import trimesh
-from data_fixtures import shared_tiny_dataset
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from panosuncg.fileio import read_png
 from panosuncg.geometry import read_tum
 from panosuncg.preview import contact_sheet, export_pointcloud, first_trajectory, frame_points
-
-
-@pytest.fixture(scope="module")
-def tiny_dataset(tmp_path_factory, worker_id):
-    return shared_tiny_dataset(tmp_path_factory, worker_id)
 
 
 def test_contact_sheet_is_a_picture(tiny_dataset, tmp_path):

@@ -30,8 +30,7 @@ GEO = ("depth", "normal", "semantic", "instance")
 
 
 @pytest.fixture(scope="module")
-def room():
-    mi = mitsuba()
+def room(mi):
     return box_room_mitsuba(mi)
 
 
@@ -96,9 +95,8 @@ def test_level_camera_axes_follow_spec(room):
 
 
 @pytest.mark.parametrize("camera", ["equirect", "cubemap"])
-def test_pixel_centre_rays_match_spec(room, camera):
+def test_pixel_centre_rays_match_spec(room, camera, mi):
     """The plugin's directions at pixel centres equal the geometry module's SPEC rays."""
-    mi = mitsuba()
     d, labels, _ = room
     r = FrameRenderer(d, labels, RenderSettings(height=32, camera=camera, modalities=GEO))
     got = np.asarray(r.sensor.local_directions(r._pixel_centres)).T
@@ -419,14 +417,13 @@ def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch
     assert gc.isenabled()
 
 
-def test_textured_emitters_light_the_scene_without_bias(monkeypatch):
+def test_textured_emitters_light_the_scene_without_bias(monkeypatch, mi):
     """Light sampled from the textured window views (emitter sampling) equals the estimate
     that never samples emitters (BSDF sampling only). Mitsuba's own UV-space sampling of
     a bitmap emitter came out 1.2 % dark here; the area-sampled radiance is within 0.2 %."""
     from panosuncg.scenes import generate_scene, load_preset, shape_labels, to_mitsuba
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
-    mi = mitsuba()
     scene = generate_scene(0, load_preset("tiny"))
     assert any(o.emission is not None and scene.materials[o.material].texture is not None for o in scene.objects)
     T = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[1]

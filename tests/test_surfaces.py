@@ -13,7 +13,6 @@ import pytest
 import trimesh
 
 from panosuncg import scenes
-from panosuncg._mitsuba import mitsuba
 from panosuncg.render.mesh import box_room_mitsuba, trimesh_to_mitsuba
 from panosuncg.render.surfaces import intersect, surface_table, to_device
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
@@ -22,12 +21,11 @@ FIELDS = ("t", "p", "n", "uv", "dp_du", "dp_dv", "wi", "prim_index", "time")
 
 
 @pytest.fixture(scope="module")
-def apartment():
+def apartment(mi):
     """The apartment's Mitsuba dict plus two boxes near the camera, and a camera pose."""
     scene = scenes.generate_scene(1000, scenes.load_preset("apartment"))
     T = plan_trajectories(scene, 1, 1000, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
     d = scenes.to_mitsuba(scene)
-    mi = mitsuba()
     # Two extra meshes: one without texture coordinates, one with flipped normals.
     box = trimesh.creation.box(extents=(0.3, 0.4, 0.5))
     box.apply_translation(T[:3, 3] + [0.0, 0.0, -0.8])
@@ -54,8 +52,7 @@ def random_rays(mi, scene, n: int, seed: int):
     return mi.Ray3f(mi.Point3f(*o.T.astype(np.float32)), mi.Vector3f(*d.T.astype(np.float32)), 0.5)
 
 
-def test_table_record_is_mitsubas_bit_for_bit(apartment):
-    mi = mitsuba()
+def test_table_record_is_mitsubas_bit_for_bit(apartment, mi):
     import drjit as dr
 
     scene = mi.load_dict(apartment[0])
@@ -80,8 +77,7 @@ def test_table_record_is_mitsubas_bit_for_bit(apartment):
         assert on_flipped.sum() > 0
 
 
-def test_scene_with_other_shapes_falls_back_to_mitsuba():
-    mi = mitsuba()
+def test_scene_with_other_shapes_falls_back_to_mitsuba(mi):
     d, _, _ = box_room_mitsuba(mi)  # its lamp is a Mitsuba rectangle, not a mesh
     scene = mi.load_dict(d)
     assert surface_table(mi, scene) is None and to_device(mi, None) is None
@@ -93,11 +89,10 @@ def test_scene_with_other_shapes_falls_back_to_mitsuba():
                                   np.asarray(scene.ray_intersect(ray, mi.RayFlags.All, False).t))
 
 
-def test_path_tracer_with_the_table_renders_mitsubas_path(apartment):
+def test_path_tracer_with_the_table_renders_mitsubas_path(apartment, mi):
     from panosuncg.render.integrator import register_integrators
     from panosuncg.render.sensors import register_sensors, sensor_dict
 
-    mi = mitsuba()
     register_sensors(mi)
     register_integrators(mi)
     d, T = apartment

@@ -1,6 +1,7 @@
 """The scoring stage: strict validation and exact scoring of submissions (SPEC section 6).
 
-Needs only numpy, OpenEXR and pillow (the ``scoring`` install extra): no Mitsuba or torch.
+Needs only the base install (``panosuncg[scoring]``): no Mitsuba, torch or Dask (scoring
+cube-layout depth loads torch).
 
 ``score(submission, gt_root, split="test") -> Report``; ``leaderboard(paths, metric)``.
 Metric definitions are in :mod:`panosuncg.scoring.metrics` (depth) and
