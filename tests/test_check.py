@@ -7,19 +7,14 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from data_fixtures import copy_dataset, rehash, shared_tiny_dataset
+from data_fixtures import copy_dataset, rehash
 
 from panosuncg.cli import cli
-from panosuncg.data.check import check_dataset
+from panosuncg.dataset.check import check_dataset
 from panosuncg.fileio import read_png, write_depth_exr
 from panosuncg.geometry import read_tum, write_tum
 
 TRAJ = "scene_00000/traj_01"
-
-
-@pytest.fixture(scope="session")
-def tiny_dataset(tmp_path_factory, worker_id):
-    return shared_tiny_dataset(tmp_path_factory, worker_id)
 
 
 @pytest.fixture
@@ -152,7 +147,7 @@ def test_cubemap_dataset(tmp_path):
     """Cubemap strips (the renderer's w x 6w layout) pass; a flipped pose still fails."""
     from data_fixtures import write_tiny_dataset
 
-    from panosuncg.data import PanoSequenceDataset
+    from panosuncg.dataset import PanoSequenceDataset
     from panosuncg.errors import PanosuncgError
 
     root = write_tiny_dataset(tmp_path / "cube", height=64, frames=3, camera="cubemap")

@@ -14,7 +14,7 @@ JSON schema 1::
                      "ate", "ate_mean", "ate_median"},
                      "per_trajectory": {key: {"pairs", "scale", "metrics"}}}}
 
-Depth metric names are :data:`panosuncg.bench.metrics.NAMES`; ``rpe_t``/``rpe_r`` are
+Depth metric names are :data:`panosuncg.scoring.metrics.NAMES`; ``rpe_t``/``rpe_r`` are
 means over all consecutive pairs (metres / degrees), ``ate`` the RMSE (metres).
 """
 
@@ -29,9 +29,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from panosuncg import __version__
-from panosuncg.bench.metrics import NAMES, higher_is_better
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import json_text, read_json, write_text
+from panosuncg.scoring.metrics import NAMES, higher_is_better
 
 SCHEMA = 1
 POSE_NAMES = ("rpe_t", "rpe_t_rmse", "rpe_t_median", "rpe_r", "rpe_r_rmse", "rpe_r_median", "ate", "ate_mean", "ate_median")
@@ -61,7 +61,7 @@ def md_escape(text: str) -> str:
     escapes, and the characters that open emphasis, code, links, HTML, entities, table
     cells or math backslash-escaped (CommonMark), so a method name cannot add headings,
     rows, links or HTML. Meant for text inside a table cell or after ``## ``."""
-    from panosuncg.bench.submission import printable
+    from panosuncg.scoring.submission import printable
 
     return _MD_SPECIAL.sub(r"\\\1", printable(text))
 
@@ -113,6 +113,7 @@ class Report:
     depth: dict | None = None
     pose: dict | None = None
     schema: int = SCHEMA
+    # The harness's id in reports, kept from its old package name so reports stay comparable.
     harness: dict = field(default_factory=lambda: {"name": "panosuncg.bench", "version": __version__})
 
     # ------------------------------------------------------------ access
