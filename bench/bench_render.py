@@ -45,7 +45,7 @@ def median(xs: list[float]) -> float:
 def frame_benchmark(preset: str, height: int, spp: int, max_depth: int, rr_depth: int, frames: int, quality: str,
                     denoise: bool = True) -> dict:
     from panosuncg import scenes
-    from panosuncg.render.build import peak_rss_mib
+    from panosuncg.dataset.build import peak_rss_mib
     from panosuncg.render.renderer import FrameRenderer, RenderSettings, write_frame
     from panosuncg.render.trajectory import render_frames
     from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
@@ -263,8 +263,8 @@ def guide_table(preset: str, seed: int, height: int, spp: int = 1, ref_spp: int 
 
 def dask_scaling(tmp: Path) -> dict:
     """Frames/s of the same small build with 1 worker x 2 threads and 2 workers x 1 thread."""
-    from panosuncg.render.build import build
-    from panosuncg.render.config import config_from_dict
+    from panosuncg.dataset.build import build
+    from panosuncg.dataset.config import config_from_dict
 
     cfg = config_from_dict({
         "name": "bench", "scenes": {"preset": "tiny", "count": 2, "seed": 0},
@@ -299,7 +299,7 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="write results here")
     args = ap.parse_args()
 
-    from panosuncg.render.config import load_build_config
+    from panosuncg.dataset.config import load_build_config
     from panosuncg.render.renderer import RenderSettings
 
     if args.quality or args.guides is not None:

@@ -110,7 +110,7 @@ def main() -> None:
 
     cfg, seeds, n_traj, traj_cfg = load_preset(args.preset), range(args.first, args.first + args.seeds), 5, None
     if args.build:
-        from panosuncg.render.config import load_build_config
+        from panosuncg.dataset.config import load_build_config
 
         bc = load_build_config(args.build)
         cfg, seeds, n_traj, traj_cfg = (bc.scene_config(), [s for _, s in bc.scene_ids()], bc.trajectories.count,

@@ -276,7 +276,7 @@ class FrameRenderer:
         shape_labels: ``{shape id: (semantic, instance)}``; unlisted shapes get 0, 0.
         settings: :class:`RenderSettings`.
         threads: OIDN threads (Dr.Jit threads are per process, see
-            :func:`panosuncg.render.build.configure_threads`).
+            :func:`panosuncg.dataset.build.configure_threads`).
         freeze: run the per-frame kernels under ``dr.freeze`` (removes ~60-80 ms of
             Python tracing per Mitsuba call; off only to debug).
         guide_offsets: sub-pixel positions of the denoiser's guide rays (``GUIDE_OFFSETS``);
