@@ -73,7 +73,7 @@ class MaterialsConfig(_Strict):
     """Procedural textures: square, ``texture_px`` pixels a side (power of two)."""
 
     texture_px: Literal[64, 128, 256, 512, 1024] = 256
-    glossy_probability: UnitFloat = 0.35
+    glossy_probability: UnitFloat = 0.6
 
 
 class LightingConfig(_Strict):

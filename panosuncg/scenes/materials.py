@@ -1,4 +1,4 @@
-"""Procedural, seamlessly tiling textures and per-scene material palettes.
+"""Procedural, seamlessly tiling textures and per-scene physically based materials.
 
 Every texture is a uint8 sRGB array [n, n, 3] built with vectorised numpy from a
 ``numpy.random.Generator``: periodic fractal noise (filtered white noise in the
@@ -6,6 +6,14 @@ Fourier domain, so it tiles) shaped into wood, parquet, tiles, carpet, plaster,
 wallpaper, fabric, metal, stone, leaves, cardboard, book spines, paintings and the
 view outside the windows. A :class:`Material` maps it onto meshes at
 ``texture_size_m`` metres per UV unit.
+
+A material slot (the string furniture and the layout ask for) resolves to a
+:class:`Family` (:func:`slot_family`): known slots by name, unknown ones by a keyword
+in the name (``"chair_leg_metal"`` -> metal), then by the object's class, then to
+painted plastic, so a new slot never fails. Each family has a physical finish
+(:data:`FINISH`): diffuse fabrics, rough dielectric coats with highlights for
+paint, varnish, plastic, glaze and picture glass, conductors for metal fittings,
+with seeded roughness.
 """
 
 from __future__ import annotations
@@ -13,6 +21,7 @@ from __future__ import annotations
 import colorsys
 import functools
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
@@ -23,11 +32,16 @@ class Material:
 
     Attributes:
         name: unique within the scene.
-        kind: "diffuse", "roughplastic" (glossy dielectric coat) or "roughconductor" (metal).
+        kind: "diffuse", "roughplastic" (diffuse base under a rough dielectric coat: a
+            specular highlight of Fresnel strength) or "roughconductor" (metal).
         color: mean sRGB colour in [0, 1] (used where a texture cannot be).
         texture: uint8 sRGB [h, w, 3] albedo, tiling, or None for the flat ``color``.
         roughness: GGX alpha for the glossy kinds.
         texture_size_m: metres covered by one texture repeat (1 UV unit).
+        ior: refractive index of a roughplastic coat (1.5 glass and varnish, 1.45-1.6 paints).
+        conductor: Mitsuba's name of a roughconductor's metal ("Al", "Cr", "Cu", "Au", "Ag");
+            the texture multiplies its reflectance.
+        family: the :class:`Family` the slot resolved to.
     """
 
     name: str
@@ -36,6 +50,9 @@ class Material:
     texture: np.ndarray | None = field(default=None, repr=False)
     roughness: float = 0.5
     texture_size_m: float = 1.0
+    ior: float = 1.5
+    conductor: str = "Al"
+    family: str = ""
 
 
 # ----------------------------------------------------------------------------- noise
@@ -289,7 +306,124 @@ FLOOR_BY_ROOM = {
 
 
 # Materials of small parts: their textures are a quarter of the resolution.
-SMALL_PARTS = frozenset({"metal", "dark_metal", "screen", "soil", "pot", "lampshade", "ceramic", "plastic_white"})
+SMALL_PARTS = frozenset({"metal", "dark_metal", "screen", "soil", "pot", "lampshade", "ceramic", "plastic_white", "glass"})
+
+
+class Family(StrEnum):
+    """What a material slot is made of; decides its texture recipe and physical finish."""
+
+    WALL = "wall"
+    FLOOR = "floor"
+    CEILING = "ceiling"
+    EXTERIOR = "exterior"
+    WOOD = "wood"
+    PAINT = "paint"
+    FABRIC = "fabric"
+    BEDDING = "bedding"
+    RUG = "rug"
+    METAL = "metal"
+    DARK_METAL = "dark_metal"
+    SCREEN = "screen"
+    CERAMIC = "ceramic"
+    STONE = "stone"
+    PLASTIC = "plastic"
+    GLASS = "glass"
+    LEAVES = "leaves"
+    POT = "pot"
+    SOIL = "soil"
+    CARDBOARD = "cardboard"
+    BOOKS = "books"
+    PAINTING = "painting"
+    LAMPSHADE = "lampshade"
+    LIGHT = "light"
+    OUTSIDE = "outside"
+
+
+F = Family
+# The slots the generator asks for by name (shared vocabulary with furniture.py).
+SLOTS: dict[str, Family] = {
+    "ceiling": F.CEILING, "exterior": F.EXTERIOR, "wood_light": F.WOOD, "wood_dark": F.WOOD, "door_wood": F.WOOD,
+    "paint": F.PAINT, "white_paint": F.PAINT, "fabric_a": F.FABRIC, "fabric_b": F.FABRIC, "fabric_c": F.FABRIC,
+    "bedding": F.BEDDING, "metal": F.METAL, "dark_metal": F.DARK_METAL, "screen": F.SCREEN, "ceramic": F.CERAMIC,
+    "stone": F.STONE, "plastic_white": F.PLASTIC, "glass": F.GLASS, "leaves": F.LEAVES, "pot": F.POT, "soil": F.SOIL,
+    "cardboard": F.CARDBOARD, "books": F.BOOKS, "lampshade": F.LAMPSHADE, "light": F.LIGHT, "outside": F.OUTSIDE,
+}
+# Slot-name prefixes of numbered slots ("wall_3", "floor_0", "rug_b", "painting_2").
+PREFIXES: tuple[tuple[str, Family], ...] = (("wall_", F.WALL), ("floor_", F.FLOOR), ("fabric", F.FABRIC),
+                                            ("rug", F.RUG), ("painting", F.PAINTING))
+# Words in an unknown slot name, in priority order ("lamp_metal_shade" is metal).
+KEYWORDS: tuple[tuple[frozenset[str], Family], ...] = tuple((frozenset(w.split()), f) for w, f in (
+    ("glass mirror pane", F.GLASS),
+    ("screen display", F.SCREEN),
+    ("metal metallic chrome steel brass copper iron aluminium aluminum handle handles knob knobs hinge tap faucet "
+     "fitting fittings rail", F.METAL),
+    ("lampshade shade", F.LAMPSHADE),
+    ("bedding sheet sheets duvet blanket mattress pillow pillows", F.BEDDING),
+    ("fabric cushion cushions upholstery cloth curtain curtains textile towel seat", F.FABRIC),
+    ("rug carpet mat", F.RUG),
+    ("ceramic porcelain tile tiles glaze", F.CERAMIC),
+    ("stone marble granite concrete worktop", F.STONE),
+    ("wood wooden oak walnut birch pine plank timber veneer", F.WOOD),
+    ("paint painted lacquer lacquered enamel", F.PAINT),
+    ("plastic rubber vinyl", F.PLASTIC),
+    ("leaf leaves plant foliage", F.LEAVES),
+    ("book books paper", F.BOOKS),
+    ("picture poster canvas art", F.PAINTING),
+    ("pot vase", F.POT),
+    ("soil earth", F.SOIL),
+    ("cardboard box", F.CARDBOARD),
+))
+# Fallback by the object's class name (panosuncg.scenes.classes) when the slot name says nothing.
+CLASS_FAMILY: dict[str, Family] = {
+    "wall": F.WALL, "floor": F.FLOOR, "ceiling": F.CEILING, "door": F.WOOD, "window": F.PAINT, "light": F.PAINT,
+    "bed": F.BEDDING, "chair": F.WOOD, "table": F.WOOD, "desk": F.WOOD, "sofa": F.FABRIC, "bookshelf": F.WOOD,
+    "book": F.BOOKS, "cabinet": F.PAINT, "wardrobe": F.WOOD, "counter": F.STONE, "lamp": F.METAL, "tv": F.SCREEN,
+    "monitor": F.SCREEN, "picture": F.PAINTING, "rug": F.RUG, "plant": F.LEAVES, "box": F.CARDBOARD,
+    "nightstand": F.WOOD, "toilet": F.CERAMIC, "sink": F.CERAMIC, "bathtub": F.CERAMIC, "refrigerator": F.PLASTIC,
+    "clutter": F.PLASTIC,
+}
+
+
+def slot_family(slot: str, cls: str | None = None) -> Family:
+    """The :class:`Family` of material slot ``slot`` (never fails).
+
+    Known slot, then numbered prefix, then the first keyword among the slot's words
+    (split at ``_``, ``-``, ``.``, spaces), then ``cls`` (the object's class name), then plastic.
+    """
+    if slot in SLOTS:
+        return SLOTS[slot]
+    for prefix, fam in PREFIXES:
+        if slot.startswith(prefix):
+            return fam
+    words = set(slot.lower().replace("-", "_").replace(".", "_").replace(" ", "_").split("_"))
+    for keys, fam in KEYWORDS:
+        if words & keys:
+            return fam
+    return CLASS_FAMILY.get(cls or "", F.PLASTIC)
+
+
+def _u(lo: float, hi: float):
+    return lambda rng: float(rng.uniform(lo, hi))
+
+
+# Physical finish per family: (BSDF kind or None to keep the recipe's, GGX alpha draw, coat ior draw).
+# Coats are dielectric (ior ~1.5: varnish, paint binder, glaze, glass); fabrics, paper and plaster stay Lambertian.
+FINISH: dict[Family, tuple[str | None, object, object]] = {
+    F.WALL: (None, _u(0.05, 0.2), _u(1.45, 1.55)),     # plaster diffuse; glazed bathroom tiles
+    F.FLOOR: (None, _u(0.08, 0.4), _u(1.45, 1.55)),    # varnished planks, glazed tiles; carpet diffuse
+    F.WOOD: (None, _u(0.15, 0.45), _u(1.45, 1.55)),    # varnish (glossy_probability) or oiled (diffuse)
+    F.PAINT: ("roughplastic", _u(0.12, 0.45), _u(1.45, 1.55)),
+    F.DARK_METAL: ("roughplastic", _u(0.2, 0.5), _u(1.45, 1.55)),  # powder-coated steel
+    F.SCREEN: ("roughplastic", _u(0.02, 0.05), _u(1.5, 1.52)),
+    F.CERAMIC: ("roughplastic", _u(0.02, 0.08), _u(1.5, 1.55)),
+    F.STONE: ("roughplastic", _u(0.03, 0.25), _u(1.5, 1.6)),
+    F.PLASTIC: ("roughplastic", _u(0.08, 0.35), _u(1.46, 1.55)),
+    F.POT: ("roughplastic", _u(0.05, 0.35), _u(1.5, 1.55)),
+    F.GLASS: ("roughplastic", _u(0.02, 0.03), _u(1.5, 1.52)),
+}
+# Metals of fittings, handles and lamp bodies (Mitsuba's tabulated conductors) and their GGX alpha:
+# brushed aluminium, chrome, brass-like gold, copper.
+METALS = (("Al", 0.12, 0.35), ("Al", 0.12, 0.35), ("Cr", 0.02, 0.08), ("Au", 0.08, 0.3), ("Cu", 0.08, 0.3))
 
 
 class MaterialLibrary:
@@ -315,20 +449,51 @@ class MaterialLibrary:
     def _rng(self, slot: str) -> np.random.Generator:
         return np.random.Generator(np.random.PCG64([self.seed, 2, *slot.encode()]))
 
-    def get(self, slot: str, room_type: str | None = None) -> int:
-        """Index of the material for ``slot`` (created the first time)."""
+    def get(self, slot: str, room_type: str | None = None, cls: str | None = None) -> int:
+        """Index of the material for ``slot`` (created the first time; any string works).
+
+        ``cls`` (the object's class name) picks the family of a slot whose name says
+        nothing (:func:`slot_family`); it is only read when the slot is first created.
+        """
         if slot not in self.index:
             self.index[slot] = len(self.materials)
-            self.materials.append(self._make(slot, room_type))
+            self.materials.append(self._make(slot, room_type, slot_family(slot, cls)))
         return self.index[slot]
 
-    def _make(self, slot: str, room_type: str | None) -> Material:
+    def _make(self, slot: str, room_type: str | None, family: Family) -> Material:
+        m = self._recipe(slot, room_type, family)
+        m.family = str(family)
+        self._finish(m, family, np.random.Generator(np.random.PCG64([self.seed, 5, *slot.encode()])))
+        return m
+
+    @staticmethod
+    def _finish(m: Material, family: Family, rng: np.random.Generator) -> None:
+        """Seeded physical finish of ``family`` (its own generator: the textures do not change)."""
+        if family == Family.METAL:
+            name, lo, hi = METALS[int(rng.integers(len(METALS)))]
+            m.kind, m.conductor, m.roughness = "roughconductor", name, float(rng.uniform(lo, hi))
+            return
+        if family == Family.PAINTING and rng.random() < 0.5:  # a print behind picture glass
+            m.kind, m.roughness, m.ior = "roughplastic", float(rng.uniform(0.02, 0.03)), 1.5
+            return
+        if family == Family.BOOKS and rng.random() < 0.3:  # glossy covers
+            m.kind, m.roughness, m.ior = "roughplastic", float(rng.uniform(0.25, 0.5)), 1.5
+            return
+        if family not in FINISH:
+            return
+        kind, alpha, ior = FINISH[family]
+        if kind is not None:
+            m.kind = kind
+        if m.kind == "roughplastic":
+            m.roughness, m.ior = alpha(rng), ior(rng)
+
+    def _recipe(self, slot: str, room_type: str | None, family: Family) -> Material:
         rng, n = self._rng(slot), self.px
-        if slot in SMALL_PARTS:
+        if slot in SMALL_PARTS or family in (Family.METAL, Family.DARK_METAL, Family.SCREEN, Family.GLASS):
             n = max(32, n // 4)
         h = self.hue
-        base = slot.split("_")[0]
-        if base == "wall":
+        words = set(slot.split("_"))
+        if family == Family.WALL:
             if room_type == "bathroom" and rng.random() < 0.7:
                 c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.2), rng.uniform(0.8, 0.95))
                 return Material(slot, "roughplastic", c, tiles(rng, n, c, (0.6, 0.6, 0.6)), 0.15, rng.uniform(0.6, 1.2))
@@ -340,8 +505,9 @@ class MaterialLibrary:
                 a = hsv(h + self.scheme, rng.uniform(0.1, 0.35), rng.uniform(0.45, 0.8))
                 return Material(slot, "diffuse", c, wallpaper(rng, n, c, a), 0.5, rng.uniform(0.4, 0.9))
             return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 1.5)
-        if base == "floor":
-            kind = FLOOR_BY_ROOM.get(room_type or "living_room")[int(rng.integers(len(FLOOR_BY_ROOM.get(room_type or "living_room"))))]
+        if family == Family.FLOOR:
+            kinds = FLOOR_BY_ROOM.get(room_type or "living_room", FLOOR_BY_ROOM["living_room"])
+            kind = kinds[int(rng.integers(len(kinds)))]
             if kind == "planks":
                 w = _jitter(rng, self.wood_light if rng.random() < 0.6 else self.wood_dark, 0.1)
                 gl = rng.random() < self.glossy_p
@@ -352,76 +518,81 @@ class MaterialLibrary:
             c = hsv(rng.uniform(0, 1), rng.uniform(0.0, 0.25), rng.uniform(0.45, 0.9))
             chk = hsv(h, 0.1, 0.3) if rng.random() < 0.15 else None
             return Material(slot, "roughplastic", c, tiles(rng, n, c, _jitter(rng, (0.55, 0.55, 0.52)), checker=chk), 0.2, rng.uniform(0.6, 1.6))
-        if slot == "ceiling":
+        if family == Family.CEILING:
             c = hsv(h, 0.02, 0.93)
             return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 2.0)
-        if slot == "exterior":
+        if family == Family.EXTERIOR:
             c = hsv(h, 0.05, 0.7)
             return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 2.0)
-        if slot in ("wood_light", "wood_dark", "door_wood"):
-            w = _jitter(rng, self.wood_light if slot != "wood_dark" else self.wood_dark, 0.05)
+        if family == Family.WOOD:
+            w = _jitter(rng, self.wood_dark if "dark" in words else self.wood_light, 0.05)
             gl = rng.random() < self.glossy_p
             return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), wood(rng, n, w), 0.3, 1.0)
-        if slot == "paint":  # painted cabinet fronts
+        if family == Family.PAINT and "white" not in words:  # painted cabinet fronts
             c = hsv(h + self.scheme * rng.choice([0, 1]), rng.uniform(0.0, 0.3), rng.uniform(0.35, 0.95))
             return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 1.0)
-        if slot == "white_paint":
+        if family == Family.PAINT:
             c = hsv(h, 0.02, 0.92)
             return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.35, 1.0)
-        if slot.startswith("fabric"):
+        if family == Family.FABRIC:
             off = {"fabric_a": 0.0, "fabric_b": self.scheme, "fabric_c": -self.scheme}.get(slot, rng.uniform(0, 1))
             c = hsv(h + off + rng.uniform(-0.04, 0.04), rng.uniform(0.15, 0.55), rng.uniform(0.3, 0.8))
             return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
-        if slot == "bedding":
+        if family == Family.BEDDING:
             c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.12), rng.uniform(0.82, 0.95))
             return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
-        if slot.startswith("rug"):
+        if family == Family.RUG:
             c = hsv(h + rng.uniform(-0.3, 0.3), rng.uniform(0.2, 0.6), rng.uniform(0.3, 0.75))
             a = hsv(h + self.scheme, rng.uniform(0.2, 0.5), rng.uniform(0.6, 0.9))
             return Material(slot, "diffuse", c, patterned_rug(rng, n, c, a), 0.5, rng.uniform(0.8, 1.6))
-        if slot == "metal":
+        if family == Family.METAL:
             c = hsv(0, 0, rng.uniform(0.55, 0.85))
             return Material(slot, "roughconductor", c, metal(rng, n, c), rng.uniform(0.15, 0.35), 0.5)
-        if slot == "dark_metal":
+        if family == Family.DARK_METAL:
             c = hsv(0, 0, rng.uniform(0.12, 0.25))
             return Material(slot, "roughplastic", c, metal(rng, n, c), 0.3, 0.5)
-        if slot == "screen":
+        if family == Family.SCREEN:
             c = (0.03, 0.03, 0.035)
             return Material(slot, "roughplastic", c, metal(rng, n, c), 0.05, 0.5)
-        if slot == "ceramic":
+        if family == Family.CERAMIC:
             c = hsv(h, 0.02, 0.94)
             return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.08, 1.0)
-        if slot == "stone":
+        if family == Family.STONE:
             c = hsv(rng.uniform(0, 1), rng.uniform(0, 0.1), rng.uniform(0.3, 0.92))
             v = np.asarray(c) * rng.uniform(0.4, 0.7)
             return Material(slot, "roughplastic", c, stone(rng, n, c, v), 0.12, 0.8)
-        if slot == "plastic_white":
+        if family == Family.PLASTIC:
             c = hsv(h, 0.02, rng.uniform(0.85, 0.95))
             return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.2, 1.0)
-        if slot == "leaves":
+        if family == Family.LEAVES:
             c = hsv(rng.uniform(0.22, 0.36), rng.uniform(0.45, 0.75), rng.uniform(0.35, 0.6))
             return Material(slot, "diffuse", c, leaves(rng, n, c), 0.5, 0.25)
-        if slot == "pot":
+        if family == Family.POT:
             c = hsv(rng.choice([0.05, 0.07, h]), rng.uniform(0.1, 0.6), rng.uniform(0.35, 0.85))
             return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 0.5)
-        if slot == "soil":
+        if family == Family.SOIL:
             c = (0.2, 0.14, 0.09)
             return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.3)
-        if slot == "cardboard":
+        if family == Family.CARDBOARD:
             c = _jitter(rng, (0.66, 0.5, 0.33), 0.08)
             return Material(slot, "diffuse", tuple(c), cardboard(rng, n, c), 0.5, 0.6)
-        if slot == "books":
+        if family == Family.BOOKS:
             cols = np.array([hsv(rng.uniform(0, 1), rng.uniform(0.3, 0.8), rng.uniform(0.25, 0.8)) for _ in range(8)])
             return Material(slot, "diffuse", tuple(cols.mean(0)), book_spines(rng, n, cols), 0.5, 0.5)
-        if slot.startswith("painting"):
+        if family == Family.PAINTING:
             cols = np.array([hsv(h + rng.uniform(-0.5, 0.5), rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.95)) for _ in range(4)])
             return Material(slot, "diffuse", tuple(cols.mean(0)), painting(rng, n, cols), 0.5, 1.0)
-        if slot == "lampshade":
+        if family == Family.LAMPSHADE:
             c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.3), rng.uniform(0.8, 0.95))
             return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
-        if slot == "light":
+        if family == Family.LIGHT:
             return Material(slot, "diffuse", (0.9, 0.9, 0.9), None, 0.5, 1.0)
-        if slot == "outside":
+        if family == Family.OUTSIDE:
             tex = outside_view(rng, n)
             return Material(slot, "diffuse", tuple(tex.reshape(-1, 3).mean(0) / 255), tex, 0.5, 4.0)
-        raise KeyError(f"unknown material slot {slot!r}")
+        if family == Family.GLASS:  # opaque glassware: a dark tinted body under a smooth coat
+            c = hsv(rng.choice([0.33, 0.5, 0.58, h]), rng.uniform(0.05, 0.3), rng.uniform(0.05, 0.2))
+            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.02, 0.5)
+        # Family.PLASTIC of an unknown slot: painted plastic in the scene's scheme.
+        c = hsv(h + self.scheme * rng.choice([0, 1, -1]), rng.uniform(0.0, 0.5), rng.uniform(0.3, 0.9))
+        return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.25, 1.0)

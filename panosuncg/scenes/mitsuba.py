@@ -46,9 +46,9 @@ def _bsdf_dict(mi, m) -> dict:
         np.round(np.asarray(m.color) * 255).astype(np.uint8)[None])[0])}
     if m.kind == "roughplastic":
         inner = {"type": "roughplastic", "distribution": "ggx", "alpha": float(max(m.roughness, 0.02)),
-                 "diffuse_reflectance": refl}
+                 "int_ior": float(getattr(m, "ior", 1.5)), "diffuse_reflectance": refl}
     elif m.kind == "roughconductor":
-        inner = {"type": "roughconductor", "material": "Al", "distribution": "ggx",
+        inner = {"type": "roughconductor", "material": getattr(m, "conductor", "Al"), "distribution": "ggx",
                  "alpha": float(max(m.roughness, 0.02)), "specular_reflectance": refl}
     elif m.kind == "plastic":
         inner = {"type": "plastic", "diffuse_reflectance": refl}
