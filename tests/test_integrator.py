@@ -23,10 +23,15 @@ from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
 @pytest.fixture(scope="module")
 def apartment():
-    """A 3-room apartment (4 emitters: two ceiling panels, two window views) and a pose."""
+    """A 3-room apartment (4 emitters: two ceiling panels, two window views) and a pose.
+
+    Without the sun: these tests compare with Mitsuba's own integrator and sampling, which
+    see a directional sun blocked by the window panels (the sun is tested in test_daylight)."""
     scene = scenes.generate_scene(1000, scenes.load_preset("apartment"))
     T = plan_trajectories(scene, 1, 1000, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
-    return scene, scenes.to_mitsuba(scene), T
+    d = scenes.to_mitsuba(scene)
+    d.pop(scenes.mitsuba.SUN)
+    return scene, d, T
 
 
 def load(d: dict, T: np.ndarray, integrator: str, height: int = 16, spp: int = 4):

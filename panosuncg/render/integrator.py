@@ -40,7 +40,8 @@ PLUGIN = "panosuncg_path"
 
 
 def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, light_samples: int = 4,
-               uniform_fraction: float = 0.15, max_rays: int = 8_000_000, seed: int = 0) -> dict:
+               uniform_fraction: float = 0.15, max_rays: int = 8_000_000, seed: int = 0,
+               sun: dict | None = None) -> dict:
     """Per-voxel emitter-selection probabilities for ``scene``.
 
     Args:
@@ -51,6 +52,8 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
         points, light_samples: random points per voxel and emitter samples per point.
         uniform_fraction: weight of the uniform distribution mixed into every voxel's.
         seed: seed of the estimate (the grid is deterministic for a scene and seed).
+        sun: :func:`sun_light` of the scene, or None: the sun becomes light ``n - 1`` of every
+            row (after the scene's emitters), its share estimated with :func:`sun_visible`.
     Returns:
         ``{"lo": [3] float, "cell": float, "dims": (nx, ny, nz), "n": emitters,
         "pmf": float32 [cells * 6 * n], "cdf": float32 [cells * 6 * n]}`` (a row of n per
@@ -61,8 +64,8 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
     import drjit as dr
 
     emitters = scene.emitters()
-    n = len(emitters)
-    if n == 0:
+    n = len(emitters) + (sun is not None)
+    if len(emitters) == 0:
         raise PanosuncgError("light_grid needs a scene with at least one emitter")
     bbox = scene.bbox()
     lo = np.array(bbox.min, dtype=np.float64)
@@ -94,6 +97,13 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
         dr.eval(acc)  # one kernel for the six sums (block_sum would re-run it per sum)
         for a in range(6):
             est[:, a, e] = np.asarray(dr.block_sum(acc[a], points), dtype=np.float64)
+    if sun is not None:
+        d = mi.Vector3f(*[float(x) for x in sun["direction"]])
+        vis = dr.select(sun_visible(mi, scene, sun["portals"], it.spawn_ray(d), True), float(sun["luminance"]), 0.0)
+        dr.eval(vis)
+        for a in range(6):
+            est[:, a, n - 1] = np.asarray(dr.block_sum(vis, points), dtype=np.float64) * light_samples * max(
+                float(sun["direction"][a // 2]) * (1.0 - 2.0 * (a % 2)), 0.0)
     est = est.reshape(cells * 6, n)
     est = np.where(np.isfinite(est), est, 0.0)
     total = est.sum(axis=1, keepdims=True)
@@ -104,9 +114,48 @@ def light_grid(mi: ModuleType, scene, cell: float = 0.25, points: int = 16, ligh
     pmf = np.diff(cdf, axis=1, prepend=0.0)  # consistent with the cdf to the last bit
     reg = np.asarray(dr.reinterpret_array(mi.UInt32, scene.emitters_dr()), dtype=np.int64)
     index = np.zeros(int(reg.max(initial=0)) + 1, np.int32)
-    index[reg] = np.arange(n, dtype=np.int32)
+    index[reg] = np.arange(len(reg), dtype=np.int32)
     return {"lo": lo, "cell": cell, "dims": dims, "n": n, "pmf": pmf.astype(np.float32).ravel(),
-            "cdf": cdf.astype(np.float32).ravel(), "index": index, "triangles": emitter_triangles(mi, scene)}
+            "cdf": cdf.astype(np.float32).ravel(), "index": index, "triangles": emitter_triangles(mi, scene),
+            "sun": sun}
+
+
+def sun_light(mi: ModuleType, scene, direction, irradiance, portal_shapes) -> dict:
+    """The sun for :func:`light_grid` and the integrator.
+
+    Args:
+        direction: [3] unit vector towards the sun (world).
+        irradiance: [3] linear RGB irradiance on a surface facing the sun.
+        portal_shapes: the loaded scene's shapes the sun shines through (window panels:
+            their emission stands for the sky behind the glass, which the sun crosses).
+    Returns:
+        ``{"direction", "irradiance", "luminance", "portals"}``; ``portals`` is a
+        ``mi.UInt32`` (1 for a portal) indexed by shape registry id.
+    """
+    import drjit as dr
+
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    ids = np.asarray(dr.reinterpret_array(mi.UInt32, scene.shapes_dr()), dtype=np.int64)
+    table = np.zeros(int(ids.max(initial=0)) + 1, bool)
+    wanted = {id(s) for s in portal_shapes}
+    for shape, sid in zip(scene.shapes(), ids, strict=True):
+        table[sid] = id(shape) in wanted
+    e = np.asarray(irradiance, dtype=np.float64)
+    return {"direction": d, "irradiance": e, "luminance": float(e @ [0.2126, 0.7152, 0.0722]),
+            "portals": mi.UInt32(table.astype(np.uint32))}
+
+
+def sun_visible(mi: ModuleType, scene, portals, ray, active):
+    """Whether the sun is seen along ``ray`` (towards the sun): nothing is hit, or the first
+    hit is a portal shape (``portals``: :func:`sun_light`'s table). A glass pane or
+    sky panel must not cast a shadow, which Mitsuba's ``ray_test`` would make it do."""
+    import drjit as dr
+
+    pi = scene.ray_intersect_preliminary(ray, False, active)
+    hit = pi.is_valid()
+    sid = dr.reinterpret_array(mi.UInt32, pi.shape)
+    return active & (~hit | (dr.gather(mi.UInt32, portals, sid, active & hit) != 0))
 
 
 def emitter_triangles(mi: ModuleType, scene) -> dict | None:
@@ -180,7 +229,7 @@ def _make_class(mi: ModuleType) -> type:
             super().__init__(props)
             self.max_depth = int(props.get("max_depth", 8))
             self.rr_depth = int(props.get("rr_depth", 1))
-            self.grid, self._tri, self._surfaces = None, None, None
+            self.grid, self._tri, self._surfaces, self._sun = None, None, None, None
             self._mi, self._dr = mi, dr  # dr.syntax rewrites `sample` without this closure
 
         @staticmethod
@@ -191,7 +240,11 @@ def _make_class(mi: ModuleType) -> type:
             return dr.detach(dr.select(dr.isfinite(w), w, 0.0))
 
         def set_light_grid(self, grid: dict | None) -> None:
-            self.grid, self._tri = grid, None
+            self.grid, self._tri, self._sun = grid, None, None
+            if grid is not None and grid.get("sun") is not None:
+                sun = grid["sun"]
+                self._sun = (mi.ScalarVector3f(*sun["direction"]), mi.ScalarColor3f(*sun["irradiance"]))
+                self._portals = mi.UInt32(np.asarray(sun["portals"], dtype=np.uint32))
             if grid is not None:
                 self._pmf, self._cdf = mi.Float(grid["pmf"]), mi.Float(grid["cdf"])
                 self._index = mi.UInt32(grid["index"].astype(np.uint32))
@@ -229,15 +282,31 @@ def _make_class(mi: ModuleType) -> type:
             pmf = dr.gather(mi.Float, self._pmf, row + e, active)
             below = dr.select(e > 0, dr.gather(mi.Float, self._cdf, row + e - 1, active & (e > 0)), 0.0)
             sample = mi.Point2f(dr.clip((sample.x - below) / pmf, 0.0, dr.one_minus_epsilon(mi.Float)), sample.y)
+            if self._sun is None:
+                is_sun, area = mi.Bool(False), active
+            else:  # the sun is light n - 1; the scene's emitters are 0 .. n - 2
+                is_sun = active & (e == n - 1)
+                area = active & ~is_sun
+                e = dr.minimum(e, n - 2)
             if self._tri is None:
-                emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), e, active)
-                ds, spec = emitter.sample_direction(si, sample, active)
+                emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), e, area)
+                ds, spec = emitter.sample_direction(si, sample, area)
             else:
-                ds, spec = self._sample_triangles(scene, si, e, sample, active)
+                ds, spec = self._sample_triangles(scene, si, e, sample, area)
+            if self._sun is not None:  # a delta light: direction d, probability pmf, irradiance
+                d, irradiance = mi.Vector3f(self._sun[0]), mi.Spectrum(self._sun[1])
+                ds.d = dr.select(is_sun, d, ds.d)
+                ds.p = dr.select(is_sun, si.p + d * 1e6, ds.p)
+                ds.dist = dr.select(is_sun, 1e6, ds.dist)
+                ds.pdf = dr.select(is_sun, 1.0, ds.pdf)
+                ds.delta = ds.delta | is_sun
+                spec = dr.select(is_sun, irradiance, spec)
             active &= ds.pdf != 0.0
             ds.pdf *= pmf
             spec *= dr.rcp(pmf)
-            occluded = scene.ray_test(si.spawn_ray_to(ds.p), active)
+            occluded = scene.ray_test(si.spawn_ray_to(ds.p), active & ~is_sun)
+            if self._sun is not None:
+                occluded |= is_sun & ~sun_visible(mi, scene, self._portals, si.spawn_ray(ds.d), active & is_sun)
             return ds, dr.select(active & ~occluded, spec, 0.0)
 
         def _sample_triangles(self, scene, it, e, sample, active):

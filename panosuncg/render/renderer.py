@@ -28,9 +28,13 @@ import numpy as np
 
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
-from panosuncg.render.integrator import PLUGIN, light_grid, register_integrators
+from panosuncg.render.integrator import PLUGIN, light_grid, register_integrators, sun_light
 from panosuncg.render.sensors import MODES, sensor_dict
 from panosuncg.render.surfaces import intersect, surface_table, to_device
+from panosuncg.scenes.classes import CLASS_ID
+from panosuncg.scenes.mitsuba import SUN
+
+OUTSIDE = CLASS_ID["outside"]
 
 MODALITIES = ("rgb", "depth", "normal", "semantic", "instance")
 GEOMETRY = ("depth", "normal", "semantic", "instance")
@@ -294,6 +298,9 @@ class FrameRenderer:
         d = dict(scene_dict)
         d.pop("sensor", None)
         d.pop("integrator", None)
+        # The sun (scenes.mitsuba.SUN) goes to panosuncg_path, which lets it through the window
+        # panels; Mitsuba's own path (light_sampling "uniform") renders without it.
+        sun = d.pop(SUN, None)
         d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
         if s.light_sampling == "grid":
             register_integrators(mi)
@@ -306,10 +313,16 @@ class FrameRenderer:
         self.sensor = self.scene.sensors()[0]
         # Every triangle in one table: surface interactions without a per-shape virtual call.
         self._surfaces = to_device(mi, surface_table(mi, self.scene))
+        self.sun = None
         if s.light_sampling == "grid":
             self.scene.integrator().set_surfaces(self._surfaces)
-            if len(self.scene.emitters()) > 1:
-                self.scene.integrator().set_light_grid(light_grid(mi, self.scene))
+            if sun is not None and len(self.scene.emitters()) > 0:
+                portals = [sh for sh in self.scene.shapes()
+                           if sh.is_emitter() and shape_labels.get(sh.id(), (0, 0))[0] == OUTSIDE]
+                self.sun = sun_light(mi, self.scene, -np.asarray(sun["direction"], dtype=np.float64),
+                                     sun["irradiance"]["value"], portals)
+            if len(self.scene.emitters()) > 1 or self.sun is not None:
+                self.scene.integrator().set_light_grid(light_grid(mi, self.scene, sun=self.sun))
         self.denoiser = None
         self._guide_offsets = tuple((float(x), float(y)) for x, y in guide_offsets)
         if not self._guide_offsets or not all(0 <= v < 1 for o in self._guide_offsets for v in o):

@@ -77,11 +77,28 @@ class MaterialsConfig(_Strict):
 
 
 class LightingConfig(_Strict):
-    """Emitters. Radiance is linear RGB (W/(m^2 sr)-like units of Mitsuba's `area` emitter)."""
+    """Emitters. Radiance is linear RGB (W/(m^2 sr)-like units of Mitsuba's `area` emitter).
+
+    With ``daylight`` each scene draws a sun position and weather (from its seed, see
+    :mod:`panosuncg.scenes.daylight`); the window panels show and emit that sky and the
+    sun shines in through the windows. Without it they show a flat picture of radiance
+    ``window_radiance``.
+    """
 
     ceiling_radiance: PosFloat = 24.0
     light_area_fraction: Annotated[float, Field(gt=0, le=0.2)] = 0.05
     window_radiance: PosFloat = 0.9
+    daylight: bool = True
+    sun_elevation: tuple[Annotated[float, Field(ge=1, le=90)], Annotated[float, Field(ge=1, le=90)]] = (8.0, 65.0)
+    overcast_probability: UnitFloat = 0.3
+    sky_radiance: PosFloat = 1.0
+    sun_irradiance: Annotated[float, Field(ge=0)] = 10.0
+    lamps_in_daylight: Annotated[float, Field(ge=0, le=1)] = 0.5
+
+    @model_validator(mode="after")
+    def _ranges(self) -> LightingConfig:
+        _check_range("sun_elevation", self.sun_elevation)
+        return self
 
 
 class SceneConfig(_Strict):

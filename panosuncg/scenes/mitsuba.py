@@ -6,7 +6,11 @@ integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
 shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
 float32, converted from the sRGB albedo); area emitters for ceiling panels and
 window views (textured radiance sampled by area, :mod:`panosuncg.render.textures`);
-optionally a dim constant environment for rays that slip past a window view (off by
+with daylight (:mod:`panosuncg.scenes.daylight`) the window views show the sky seen
+from the room's centre (``panosuncg_sky``), the lamps of rooms with windows are dimmed,
+and a ``directional`` emitter keyed :data:`SUN` carries the sun (Mitsuba's own
+integrators find it blocked by the window views; ``panosuncg_path`` lets it through
+them); optionally a dim constant environment for rays that slip past a window view (off by
 default: every NEE sample spent on it inside a closed room is wasted).
 """
 
@@ -17,9 +21,12 @@ import re
 import numpy as np
 
 from panosuncg.fileio import srgb8_to_linear
+from panosuncg.scenes.classes import CLASS_ID
 
 KEY = re.compile(r"^obj(\d{5})_(\d{3})_(\d+)$")
 ENV_RADIANCE = (0.45, 0.55, 0.7)
+SUN = "sun"  # key of the directional sun emitter (see panosuncg.render.integrator)
+OUTSIDE = CLASS_ID["outside"]
 
 
 def shape_key(instance: int, semantic: int, k: int) -> str:
@@ -83,10 +90,14 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
         requested, ``"outside_env"``. The renderer adds ``sensor`` and ``integrator``.
     """
     from panosuncg._mitsuba import mitsuba
-    from panosuncg.render.textures import area_sampled
+    from panosuncg.render.textures import area_sampled, sky_panel
+    from panosuncg.scenes.daylight import lamp_scale, scene_daylight
 
     mi = mitsuba()
     out: dict = {"type": "scene"}
+    daylight = scene_daylight(scene)
+    lit_rooms = {w.room for w in scene.windows}
+    lamps = lamp_scale(scene)
     bsdfs: dict[int, object] = {}
     black = None
     counters: dict[int, int] = {}
@@ -101,14 +112,40 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
             out[key] = _mesh(mi, key, obj, bsdfs[obj.material])
             continue
         scale = np.asarray(obj.emission, dtype=np.float32)
-        if m.texture is not None:  # sampled by area: unbiased, and recordable by dr.freeze
+        room = _room_of(scene, obj) if daylight is not None else None
+        if daylight is not None and obj.semantic == OUTSIDE:
+            r = scene.rooms[room]
+            radiance = sky_panel(mi, daylight, (*r.centre, min(1.5, r.ceiling_height / 2)))
+        elif m.texture is not None:  # sampled by area: unbiased, and recordable by dr.freeze
             radiance = area_sampled(mi, _bitmap(mi, m.texture, scale=float(scale.mean())))
+        elif room in lit_rooms:
+            radiance = {"type": "rgb", "value": [float(c) * lamps for c in scale]}
         else:
             radiance = {"type": "rgb", "value": [float(c) for c in scale]}
         emitter = mi.load_dict({"type": "area", "radiance": radiance})
         if black is None:
             black = mi.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}})
         out[key] = _mesh(mi, key, obj, black, emitter)
+    if daylight is not None and max(daylight.sun_irradiance) > 0:
+        out[SUN] = {"type": "directional", "direction": [float(-x) for x in daylight.sun_direction],
+                    "irradiance": {"type": "rgb", "value": [float(c) * daylight.glass for c in daylight.sun_irradiance]}}
     if environment:
         out["outside_env"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(ENV_RADIANCE)}}
     return out
+
+
+def _room_of(scene, obj) -> int | None:
+    """Index of the room an emitter belongs to: the room of the nearest window for a window
+    panel, the room whose floor contains it for a ceiling light (None if none)."""
+    c = obj.vertices.mean(axis=0)
+    if obj.semantic == OUTSIDE:
+        if not scene.windows:
+            return None
+        d = [np.hypot(*(np.asarray(w.center) - obj.vertices[:3, :2].mean(axis=0))) for w in scene.windows]
+        return scene.windows[int(np.argmin(d))].room
+    from shapely import Point, Polygon
+
+    for r in scene.rooms:
+        if Polygon(r.interior).buffer(0.05).contains(Point(c[0], c[1])):
+            return r.index
+    return None
