@@ -82,7 +82,8 @@ class LightingConfig(_Strict):
     With ``daylight`` each scene draws a sun position and weather (from its seed, see
     :mod:`panosuncg.scenes.daylight`); the window panels show and emit that sky and the
     sun shines in through the windows. Without it they show a flat picture of radiance
-    ``window_radiance``.
+    ``window_radiance``. ``exposure`` multiplies every emitter (the camera's exposure,
+    fixed per preset so that consecutive frames keep their brightness).
     """
 
     ceiling_radiance: PosFloat = 24.0
@@ -94,6 +95,7 @@ class LightingConfig(_Strict):
     sky_radiance: PosFloat = 1.0
     sun_irradiance: Annotated[float, Field(ge=0)] = 10.0
     lamps_in_daylight: Annotated[float, Field(ge=0, le=1)] = 0.5
+    exposure: PosFloat = 1.25
 
     @model_validator(mode="after")
     def _ranges(self) -> LightingConfig:

@@ -187,12 +187,17 @@ def scene_daylight(scene) -> Daylight | None:
     if not cfg.daylight:
         return None
     rng = np.random.Generator(np.random.PCG64([int(meta["seed"]), 7]))
-    return draw_daylight(rng, cfg.sun_elevation, cfg.overcast_probability, cfg.sky_radiance, cfg.sun_irradiance)
+    return draw_daylight(rng, cfg.sun_elevation, cfg.overcast_probability, cfg.sky_radiance * cfg.exposure,
+                         cfg.sun_irradiance * cfg.exposure)
 
 
-def lamp_scale(scene) -> float:
-    """Scale of the lamps in rooms with windows under daylight (1 without daylight)."""
+def lamp_scales(scene) -> tuple[float, float]:
+    """(scale of lamps in rooms with windows, in rooms without): the exposure, times
+    ``lamps_in_daylight`` for windowed rooms under daylight."""
     from panosuncg.scenes.config import LightingConfig
 
-    cfg = LightingConfig.model_validate(scene.meta.get("config", {}).get("lighting", {}))
-    return cfg.lamps_in_daylight if scene_daylight(scene) is not None else 1.0
+    if "config" not in scene.meta:  # imported: the file's emission as it is
+        return 1.0, 1.0
+    cfg = LightingConfig.model_validate(scene.meta["config"].get("lighting", {}))
+    day = scene_daylight(scene) is not None
+    return cfg.exposure * (cfg.lamps_in_daylight if day else 1.0), cfg.exposure

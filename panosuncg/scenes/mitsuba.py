@@ -91,13 +91,13 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
     """
     from panosuncg._mitsuba import mitsuba
     from panosuncg.render.textures import area_sampled, sky_panel
-    from panosuncg.scenes.daylight import lamp_scale, scene_daylight
+    from panosuncg.scenes.daylight import lamp_scales, scene_daylight
 
     mi = mitsuba()
     out: dict = {"type": "scene"}
     daylight = scene_daylight(scene)
     lit_rooms = {w.room for w in scene.windows}
-    lamps = lamp_scale(scene)
+    windowed, windowless = lamp_scales(scene)
     bsdfs: dict[int, object] = {}
     black = None
     counters: dict[int, int] = {}
@@ -111,15 +111,13 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
                 bsdfs[obj.material] = mi.load_dict(_bsdf_dict(mi, m))
             out[key] = _mesh(mi, key, obj, bsdfs[obj.material])
             continue
-        scale = np.asarray(obj.emission, dtype=np.float32)
-        room = _room_of(scene, obj) if daylight is not None else None
+        room = _room_of(scene, obj) if scene.rooms else None
+        scale = np.asarray(obj.emission, dtype=np.float32) * (windowed if room in lit_rooms else windowless)
         if daylight is not None and obj.semantic == OUTSIDE:
             r = scene.rooms[room]
             radiance = sky_panel(mi, daylight, (*r.centre, min(1.5, r.ceiling_height / 2)))
         elif m.texture is not None:  # sampled by area: unbiased, and recordable by dr.freeze
             radiance = area_sampled(mi, _bitmap(mi, m.texture, scale=float(scale.mean())))
-        elif room in lit_rooms:
-            radiance = {"type": "rgb", "value": [float(c) * lamps for c in scale]}
         else:
             radiance = {"type": "rgb", "value": [float(c) for c in scale]}
         emitter = mi.load_dict({"type": "area", "radiance": radiance})

@@ -1,0 +1,99 @@
+"""Exposure of rendered frames: how bright, how much clipped, over many scenes.
+
+For ``--scenes`` generated scenes (seeds ``--seed`` ...) of a preset, renders ``--frames``
+frames of a planned trajectory per scene at the default quality (denoised, 8-bit sRGB as
+written to disk) and records per frame: the mean sRGB value (0-255, all channels), the
+fraction of pixels with a channel at 255 (clipped), the same without the pixels that see
+a light or a window panel (emitters may clip; surfaces should not), the fraction of dark
+pixels (all channels < 16), and the scene's daylight (sun elevation, cloudiness,
+sun irradiance). Writes a JSON record (command, parameters, machine, commit, per-frame
+rows, summary percentiles) to ``--json``.
+
+Usage::
+
+    .venv/bin/python bench/bench_exposure.py --scenes 20 --frames 3 --height 128 \\
+        --json bench/results/exposure.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+
+
+def frame_stats(rgb: np.ndarray, semantic: np.ndarray, emitters: tuple[int, ...]) -> dict:
+    """Brightness figures of one uint8 sRGB frame [H, W, 3] with its semantic labels [H, W]."""
+    clipped = rgb.max(-1) >= 255
+    surface = ~np.isin(semantic, emitters)
+    return {"mean": float(rgb.mean()), "clipped": float(clipped.mean()),
+            "clipped_surfaces": float(clipped[surface].mean()) if surface.any() else 0.0,
+            "dark": float((rgb.max(-1) < 16).mean())}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="apartment")
+    ap.add_argument("--scenes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--height", type=int, default=128)
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+
+    from panosuncg import scenes
+    from panosuncg.render.renderer import FrameRenderer, RenderSettings
+    from panosuncg.scenes.classes import CLASS_ID
+    from panosuncg.scenes.daylight import scene_daylight
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    emitters = (CLASS_ID["light"], CLASS_ID["outside"])
+    cfg = scenes.load_preset(args.preset)
+    settings = RenderSettings(height=args.height, modalities=("rgb", "semantic"))
+    rows, t0 = [], time.perf_counter()
+    for seed in range(args.seed, args.seed + args.scenes):
+        scene = scenes.generate_scene(seed, cfg)
+        dl = scene_daylight(scene)
+        traj = plan_trajectories(scene, 1, seed, TrajectoryConfig(frames=max(args.frames, 2), min_frames=2))[0]
+        d = scenes.to_mitsuba(scene)
+        r = FrameRenderer(d, scenes.shape_labels(d), settings)
+        picks = np.linspace(0, len(traj.T_wc) - 1, args.frames).round().astype(int)
+        for i in picks:
+            f = r.render(traj.T_wc[i], int(i))
+            row = {"seed": seed, "frame": int(i), **frame_stats(f["rgb"], f["semantic"], emitters),
+                   "windows": len(scene.windows),
+                   "sun_elevation": None if dl is None else round(dl.sun_elevation, 2),
+                   "cloudiness": None if dl is None else round(dl.cloudiness, 3),
+                   "sun_irradiance": None if dl is None else round(float(np.mean(dl.sun_irradiance)), 3)}
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+        del r
+    pct = (5, 25, 50, 75, 95)
+    summary = {k: dict(zip([f"p{p}" for p in pct], np.percentile([r[k] for r in rows], pct).round(4).tolist(),
+                           strict=True)) | {"mean": round(float(np.mean([r[k] for r in rows])), 4)}
+               for k in ("mean", "clipped", "clipped_surfaces", "dark")}
+    summary["frames"] = len(rows)
+    summary["frames_mean_below_60"] = int(sum(r["mean"] < 60 for r in rows))
+    summary["frames_mean_above_190"] = int(sum(r["mean"] > 190 for r in rows))
+    print(json.dumps(summary, indent=1))
+    if args.json:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "panosuncg"], capture_output=True,
+                                    text=True).stdout.strip())
+        rec = {"command": " ".join([Path(sys.executable).name, *sys.argv]), "parameters": vars(args) | {"json": str(args.json)},
+               "machine": machine_info(), "commit": commit, "dirty": dirty,
+               "wall_s": round(time.perf_counter() - t0, 1), "summary": summary, "rows": rows}
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        tmp = args.json.with_suffix(".tmp")
+        tmp.write_text(json.dumps(rec, indent=1))
+        tmp.replace(args.json)
+
+
+if __name__ == "__main__":
+    main()
