@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
 
-KEYS = ("pipelined_frame_s", "frame_total_s", "bare_frozen_loop_s", "geometry_s", "guides_s", "oidn_s", "scene_load_s")
+KEYS = ("pipelined_frame_s", "pipelined_frame_cpu_s", "frame_total_s", "frame_total_cpu_s", "bare_mi_render_s",
+        "bare_mi_render_cpu_s", "bare_frozen_loop_s", "geometry_s", "guides_s", "oidn_s", "scene_load_s")
 
 
 def run_tree(tree: Path, args) -> dict:

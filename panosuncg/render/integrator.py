@@ -24,6 +24,14 @@ does and drawing the same points, but without Mitsuba's virtual emitter and shap
 (bench/RESULTS.md). The MIS weight of a light hit by a BSDF ray uses the same table, so the
 two strategies' densities stay consistent.
 
+The sun of a daylit scene (:mod:`panosuncg.scenes.daylight`) is one more light of the
+voxel choice, after the scene's emitters: a delta light of direction ``d`` and irradiance
+``E``, so a point that picks it (probability ``pmf``) adds ``f cos E / pmf`` if it sees the
+sun. Mitsuba's shadow rays stop at any surface, and the window panels (emitters standing
+for the sky behind the glass) sit in the sun's way; :func:`sun_visible` traces the ray and
+lets it through when the first hit is such a portal. BSDF-sampled rays never hit a delta
+light, so the sun needs no MIS weight; the voxel estimate favours it where it shines in.
+
 All arrays are Dr.Jit arrays of the active Mitsuba variant; positions are world metres.
 """
 

@@ -68,7 +68,8 @@ class RenderSettings:
             (Mitsuba's ``rr_depth``; unbiased: long paths get cheap, not dark).
         light_sampling: how next-event estimation picks a light: "grid" (by the shading
             point's voxel, :mod:`panosuncg.render.integrator`; same image on average, less
-            noise in multi-room scenes) or "uniform" (Mitsuba's ``path`` integrator).
+            noise in multi-room scenes; the only one that renders a daylit scene's sun) or
+            "uniform" (Mitsuba's ``path`` integrator, without the sun).
         denoise: run Intel Open Image Denoise with albedo and normal guides.
         denoise_quality: OIDN quality, "fast", "balanced" or "high".
         modalities: which of ``MODALITIES`` to produce.
