@@ -139,7 +139,8 @@ def _room_of(scene, obj) -> int | None:
     if obj.semantic == OUTSIDE:
         if not scene.windows:
             return None
-        d = [np.hypot(*(np.asarray(w.center) - obj.vertices[:3, :2].mean(axis=0))) for w in scene.windows]
+        centre = obj.vertices[:6, :2].mean(axis=0)  # the first panel's two triangles: its centre
+        d = [np.hypot(*(np.asarray(w.center) - centre)) for w in scene.windows]
         return scene.windows[int(np.argmin(d))].room
     from shapely import Point, Polygon
 
