@@ -26,12 +26,16 @@ def apartment():
     """A 2-room apartment (4 emitters: two ceiling panels, two window views) and a pose.
 
     ``rooms = (2, 5)``, the preset's former range, keeps the small plan these tests were
-    written for (the preset now makes homes of 4-10 rooms)."""
+    written for (the preset now makes homes of 4-10 rooms). Without the sun: these tests
+    compare with Mitsuba's own integrator and sampling, which see a directional sun blocked
+    by the window panels (the sun is tested in test_daylight)."""
     cfg = scenes.load_preset("apartment")
     cfg = cfg.model_copy(update={"layout": cfg.layout.model_copy(update={"rooms": (2, 5)})})
     scene = scenes.generate_scene(1000, cfg)
     T = plan_trajectories(scene, 1, 1000, TrajectoryConfig(frames=4, min_frames=2))[0].T_wc[0]
-    return scene, scenes.to_mitsuba(scene), T
+    d = scenes.to_mitsuba(scene)
+    d.pop(scenes.mitsuba.SUN, None)
+    return scene, d, T
 
 
 def load(d: dict, T: np.ndarray, integrator: str, height: int = 16, spp: int = 4):
