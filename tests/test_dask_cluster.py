@@ -1,11 +1,10 @@
 """A real distributed build (issue 24): ``dask scheduler`` and two ``dask worker`` processes
 on 127.0.0.1, one of them killed mid-build; the manifest equals the in-process build's.
 
-The dataset is ``test_build.CONFIG`` (two tiny scenes, 4 frames of 32 x 64 each), the
-config the in-process reference of ``test_build`` renders, rather than the ``tiny``
-preset, to keep the test under a minute on two cores. Every file, RGB included, is
-compared through the manifest's sha256: the build documents llvm renders as
-bit-deterministic, so RGB must match byte for byte too.
+The dataset is the ``tiny`` preset (3 scenes, 8 frames of 64 x 128 each), built once in
+process as the reference. Every file, RGB included, is compared through the manifest's
+sha256: the build documents llvm renders as bit-deterministic, so RGB must match byte for
+byte too.
 """
 
 from __future__ import annotations
@@ -18,11 +17,24 @@ import sys
 import time
 from pathlib import Path
 
-import test_build
-from test_build import manifest_bytes
+import pytest
 
-reference = test_build.reference  # the in-process build of test_build.CONFIG
+from panosuncg.dataset.build import build
+from panosuncg.dataset.config import load_build_config
+
 DASK = str(Path(sys.executable).with_name("dask"))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """One uninterrupted in-process build of the ``tiny`` preset."""
+    out = tmp_path_factory.mktemp("ref") / "ds"
+    build(load_build_config("tiny"), out, workers=0)
+    return out
+
+
+def manifest_bytes(ds: Path) -> bytes:
+    return (ds / "dataset.json").read_bytes()
 
 
 def _free_port() -> int:
@@ -44,7 +56,7 @@ def _stop(proc: subprocess.Popen) -> None:
 def test_cluster_build_with_a_killed_worker_matches_in_process(reference, tmp_path):
     from distributed import Client
 
-    cfg_path, ref = reference
+    ref = reference
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1]), "OMP_NUM_THREADS": "1"}
@@ -57,7 +69,7 @@ def test_cluster_build_with_a_killed_worker_matches_in_process(reference, tmp_pa
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
         out = tmp_path / "ds"
-        driver = subprocess.Popen([sys.executable, "-m", "panosuncg", "build", str(cfg_path), "--out", str(out),
+        driver = subprocess.Popen([sys.executable, "-m", "panosuncg", "build", "tiny", "--out", str(out),
                                    "--scheduler", address, "--threads", "1"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
                                   start_new_session=True)
