@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import platform
 import shutil
 import subprocess
 import sys
@@ -28,6 +27,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from evaluate import pose_scores  # noqa: E402
+
+sys.path.insert(0, str(HERE.parent / "bench"))
+from machine import machine_info  # noqa: E402  (bench/machine.py)
 
 from panosuncg.errors import PanosuncgError  # noqa: E402
 from panosuncg.fileio import read_json, write_json  # noqa: E402
@@ -54,13 +56,9 @@ def _commit() -> str | None:
 
 
 def _machine() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
+    """bench/machine.py's record of the CPU, plus torch's threads, version and GPU."""
     gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else None
-    return {"cpu": cpu, "cores": torch.get_num_threads(), "gpu": gpu, "torch": torch.__version__}
+    return {**machine_info(), "threads": torch.get_num_threads(), "gpu": gpu, "torch": torch.__version__}
 
 
 def ensure_dataset(dataset: Path, build: bool) -> None:
