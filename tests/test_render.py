@@ -417,6 +417,28 @@ def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch
     assert gc.isenabled()
 
 
+def _owns_its_memory(a: np.ndarray) -> bool:
+    while isinstance(a, np.ndarray) and a.base is not None:
+        a = a.base
+    return isinstance(a, np.ndarray) or isinstance(a, bytes)
+
+
+@pytest.mark.parametrize("camera", ["equirect", "cubemap"])
+def test_frames_hold_no_drjit_memory(room, camera):
+    """Every array a frame hands to the denoiser and writer threads owns its memory: a numpy
+    view of a Dr.Jit array freed on the writer thread deadlocked builds against a frozen
+    kernel on the render thread (both threads waiting for the lock the other holds)."""
+    d, labels, _ = room
+    r = FrameRenderer(d, labels, RenderSettings(height=16, spp=2, camera=camera, rgb_exr=True))
+    T = random_poses(1, seed=5)[0]
+    traced = r.trace(T, seed=1)
+    arrays = {**traced.passes, "color": traced.color, "albedo": traced.guides[0], "guide_normal": traced.guides[1]}
+    arrays.update({f"out_{k}": v for k, v in r.finish(traced, r.denoise(traced)).items()})
+    assert {"depth", "normal", "semantic", "color", "out_rgb"} <= set(arrays)
+    bad = [k for k, a in arrays.items() if not _owns_its_memory(a)]
+    assert not bad, f"views of Dr.Jit memory: {bad}"
+
+
 def test_textured_emitters_light_the_scene_without_bias(monkeypatch, mi):
     """Light sampled from the textured window views (emitter sampling) equals the estimate
     that never samples emitters (BSDF sampling only). Mitsuba's own UV-space sampling of

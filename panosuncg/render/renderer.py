@@ -205,6 +205,17 @@ def _aligned(a: np.ndarray, alignment: int = 256) -> np.ndarray:
     return out
 
 
+def _host(x, dtype=np.float32) -> np.ndarray:
+    """A Dr.Jit array as a numpy array that owns its memory.
+
+    ``np.asarray`` of a Dr.Jit array is a view that keeps a Dr.Jit variable alive; freeing it
+    on another thread (the writer of :func:`panosuncg.render.trajectory.render_frames`) takes
+    Dr.Jit's lock while holding the GIL, which deadlocks against a frozen kernel on the render
+    thread that holds Dr.Jit's lock and calls back into Python (docs/design/threads.md).
+    """
+    return np.array(x, dtype=dtype, copy=True)
+
+
 class _MaybeFrozen:
     """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
     cannot record nested virtual calls, e.g. Mitsuba's UV-space sampling of a bitmap
@@ -414,10 +425,10 @@ class FrameRenderer:
         self.sensor.set_pose(T_wc)
         depth, n, sid = self._geometry_fn(self.scene, self._surfaces, self.sensor.origin, self.sensor.rot, self._pixel_centres)
         fh, fw = self.settings.film_size
-        sid = np.asarray(sid).astype(np.int64).reshape(fh, fw)
+        sid = _host(sid, np.int64).reshape(fh, fw)
         out = {
-            "depth": np.asarray(depth, dtype=np.float32).reshape(fh, fw),
-            "normal": np.asarray(n, dtype=np.float32).reshape(fh, fw, 3),
+            "depth": _host(depth).reshape(fh, fw),
+            "normal": _host(n).reshape(fh, fw, 3),
             "semantic": self._sem[sid],
             "instance": self._inst[sid],
         }
@@ -436,15 +447,14 @@ class FrameRenderer:
         self.sensor.set_pose(T_wc)
         albedo, normal = self._guides_fn(self.scene, self._surfaces, self.sensor.origin, self.sensor.rot, self._pixel_centres)
         fh, fw = self.settings.film_size
-        return (np.asarray(albedo, dtype=np.float32).reshape(fh, fw, 3),
-                np.asarray(normal, dtype=np.float32).reshape(fh, fw, 3))
+        return _host(albedo).reshape(fh, fw, 3), _host(normal).reshape(fh, fw, 3)
 
     def _noisy_film(self, T_wc: np.ndarray, seed: int) -> np.ndarray:
         """Path-traced linear RGB float32 [fh, fw, 3] in film layout, before denoising."""
         self.sensor.set_pose(T_wc)
         # An opaque seed: a literal one makes dr.freeze record again when it changes.
         seed_var = self.dr.opaque(self.mi.UInt32, int(seed) % (1 << 32))
-        return np.asarray(self._rgb_fn(self.scene, self.sensor.origin, self.sensor.rot, seed_var), dtype=np.float32)
+        return _host(self._rgb_fn(self.scene, self.sensor.origin, self.sensor.rot, seed_var))
 
     def trace(self, T_wc: np.ndarray, seed: int) -> TracedFrame:
         """The Dr.Jit part of a frame (all its kernels): geometry passes, noisy RGB, guides.
@@ -495,7 +505,7 @@ class FrameRenderer:
     def srgb8(self, linear: np.ndarray) -> np.ndarray:
         """Linear float32 [..., 3] -> 8-bit sRGB, the curve of :func:`panosuncg.fileio.linear_to_srgb8`
         run by Dr.Jit on all cores (3 ms for 512x1024 against 17-30 ms in numpy, bench/bench_write.py)."""
-        return np.asarray(self._srgb8_fn(self.mi.TensorXf(_aligned(linear))))
+        return _host(self._srgb8_fn(self.mi.TensorXf(_aligned(linear))), np.uint8)
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:
         """All requested modalities for one pose: :meth:`trace`, :meth:`denoise`, :meth:`finish`.
