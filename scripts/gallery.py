@@ -5,7 +5,7 @@ Builds a small dataset of ``--houses`` random houses (one trajectory each) with
 
 - ``docs/gallery.png``: the contact sheet of one trajectory (``panosuncg preview``),
 - ``docs/gallery_map.png``: its top-down map,
-- ``docs/gallery_houses.png``: one frame of every house, RGB beside range depth.
+- ``docs/gallery_houses.jpg``: one frame of every house, RGB beside range depth.
 
 Usage (about 10 min on 2 cores at the default size)::
 
@@ -70,7 +70,7 @@ def houses_sheet(root: Path, out: Path, depth_max: float = 10.0) -> None:
     sheet = np.concatenate([col(left), np.full((col(left).shape[0], 8, 3), 255, np.uint8), col(right)], axis=1)
     from PIL import Image
 
-    Image.fromarray(sheet).save(out, optimize=True)
+    Image.fromarray(sheet).save(out, quality=85, optimize=True)  # JPEG: a 2k x 1.5k photo sheet
 
 
 def main() -> None:
@@ -88,8 +88,8 @@ def main() -> None:
     panosuncg("build", str(cfg), "--out", str(a.out))
     scene, traj = sorted(read_json(a.out / "dataset.json")["trajectories"])[0].split("/")
     panosuncg("preview", str(a.out), "--scene", scene, "--traj", traj, "--frames", "4", "--out", str(DOCS / "gallery.png"))
-    houses_sheet(a.out, DOCS / "gallery_houses.png")
-    print(f"wrote {DOCS / 'gallery.png'}, {DOCS / 'gallery_map.png'} and {DOCS / 'gallery_houses.png'}")
+    houses_sheet(a.out, DOCS / "gallery_houses.jpg")
+    print(f"wrote {DOCS / 'gallery.png'}, {DOCS / 'gallery_map.png'} and {DOCS / 'gallery_houses.jpg'}")
 
 
 if __name__ == "__main__":
