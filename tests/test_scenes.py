@@ -384,6 +384,15 @@ def test_to_mitsuba_labels_and_exposure(tiny):
     assert (img.max(-1) >= 255).mean() < 0.05
 
 
+def test_shape_keys_round_trip_and_other_ids_are_skipped():
+    from panosuncg.scenes.shapekeys import parse_shape_key, shape_key
+
+    key = shape_key(123, 7, 4)
+    assert key == "obj00123_007_4" and parse_shape_key(key) == (7, 123)
+    assert parse_shape_key("sensor") is None and parse_shape_key("obj1_2_3") is None
+    assert shape_labels([key, "sun", shape_key(5, 2, 0)]) == {key: (7, 123), "obj00005_002_0": (2, 5)}
+
+
 # ----------------------------------------------------------------------------- CLI
 
 

@@ -1,28 +1,16 @@
 """Trimesh <-> Mitsuba mesh conversion and a small labelled box room for tests and benches.
 
-Shape keys follow the scenes stage's convention ``obj{instance:05d}_{semantic:03d}_{k}``;
-:func:`labels_from_keys` recovers ``(semantic, instance)`` from such keys.
+Shape keys follow the scenes stage's convention (:mod:`panosuncg.scenes.shapekeys`).
 """
 
 from __future__ import annotations
 
-import re
 from types import ModuleType
 
 import numpy as np
 import trimesh
 
-_KEY = re.compile(r"^obj(\d{5})_(\d{3})_(\d+)$")
-
-
-def labels_from_keys(keys) -> dict[str, tuple[int, int]]:
-    """``{shape key: (semantic, instance)}`` for keys named ``obj{inst}_{sem}_{k}``; others skipped."""
-    out = {}
-    for key in keys:
-        m = _KEY.match(key)
-        if m:
-            out[key] = (int(m.group(2)), int(m.group(1)))
-    return out
+from panosuncg.scenes.shapekeys import parse_shape_key, shape_labels
 
 
 def trimesh_to_mitsuba(mi: ModuleType, mesh: trimesh.Trimesh, name: str, bsdf: dict | None = None):
@@ -86,7 +74,7 @@ def box_room(size=(6.0, 4.0, 2.8)) -> tuple[dict, trimesh.Trimesh]:
 
     meshes, sem, inst = [], [], []
     for key, (m, _, _) in parts.items():
-        s, i = labels_from_keys([key])[key]
+        s, i = parse_shape_key(key)
         meshes.append(m)
         sem.append(np.full(len(m.faces), s, np.int32))
         inst.append(np.full(len(m.faces), i, np.int32))
@@ -110,7 +98,7 @@ def box_room_mitsuba(mi: ModuleType, size=(6.0, 4.0, 2.8)) -> tuple[dict, dict[s
         else:
             bsdf = {"type": "diffuse", "reflectance": {"type": "rgb", "value": list(col)}}
             d[key] = trimesh_to_mitsuba(mi, m, key, bsdf)
-    return d, labels_from_keys(parts), twin
+    return d, shape_labels(parts), twin
 
 
 def _emitting_rectangle(mi: ModuleType, quad: np.ndarray, emission) -> dict:

@@ -11,9 +11,10 @@ Public API: :data:`CLASSES` / :func:`class_table` (fixed label table),
 from panosuncg.scenes.classes import CLASS_ID, CLASS_NAME, CLASSES, class_table
 from panosuncg.scenes.config import SceneConfig, load_config, load_preset, preset_names
 from panosuncg.scenes.materials import Material
-from panosuncg.scenes.mitsuba import shape_labels, to_mitsuba
+from panosuncg.scenes.mitsuba import to_mitsuba
 from panosuncg.scenes.model import Door, Room, SceneObject, Window
 from panosuncg.scenes.scene import Scene, export_mesh, generate_scene, load_scene, save_scene
+from panosuncg.scenes.shapekeys import shape_labels
 from panosuncg.scenes.validate import free_space_map, intersections, unreachable_rooms
 
 

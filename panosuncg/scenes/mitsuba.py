@@ -2,10 +2,10 @@
 
 :func:`to_mitsuba` returns the dict for ``mi.load_dict`` without sensor and
 integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
-``obj{instance:05d}_{semantic:03d}_{k}`` so :func:`shape_labels` can map a hit
-shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
-float32, converted from the sRGB albedo); area emitters for ceiling panels and
-window views (textured radiance sampled by area, :mod:`panosuncg.render.textures`);
+``obj{instance:05d}_{semantic:03d}_{k}`` (:mod:`panosuncg.scenes.shapekeys` maps a hit
+shape's ``id()`` back to labels); two-sided BSDFs with bitmap textures (linear float32,
+converted from the sRGB albedo); area emitters for ceiling panels and window views
+(textured radiance sampled by area, :mod:`panosuncg.render.textures`);
 with daylight (:mod:`panosuncg.scenes.daylight`) the window views show the sky seen
 from the room's centre (``panosuncg_sky``), the lamps of rooms with windows are dimmed,
 and a ``directional`` emitter keyed :data:`SUN` carries the sun (Mitsuba's own
@@ -16,31 +16,15 @@ default: every NEE sample spent on it inside a closed room is wasted).
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from panosuncg.fileio import srgb8_to_linear
 from panosuncg.scenes.classes import CLASS_ID
+from panosuncg.scenes.shapekeys import shape_key
 
-KEY = re.compile(r"^obj(\d{5})_(\d{3})_(\d+)$")
 ENV_RADIANCE = (0.45, 0.55, 0.7)
 SUN = "sun"  # key of the directional sun emitter (see panosuncg.render.integrator)
 OUTSIDE = CLASS_ID["outside"]
-
-
-def shape_key(instance: int, semantic: int, k: int) -> str:
-    return f"obj{instance:05d}_{semantic:03d}_{k}"
-
-
-def shape_labels(mitsuba_dict: dict) -> dict[str, tuple[int, int]]:
-    """Shape key -> (semantic, instance) for every shape of a :func:`to_mitsuba` dict."""
-    out = {}
-    for key in mitsuba_dict:
-        m = KEY.match(key)
-        if m:
-            out[key] = (int(m.group(2)), int(m.group(1)))
-    return out
 
 
 def _bitmap(mi, img: np.ndarray, scale: float = 1.0):
