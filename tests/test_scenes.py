@@ -204,8 +204,8 @@ def test_variety_of_plans():
 
 def test_every_room_reachable_on_free_space_map(apartments, tiny):
     for scene in [*apartments, generate_scene(4, tiny)]:
-        fs = free_space_map(scene, clearance=0.35)
-        assert unreachable_rooms(scene, fs) == [], scene.meta["seed"]
+        fs = free_space_map(scene)
+        assert unreachable_rooms(scene, fs, clearance=0.35) == [], scene.meta["seed"]
 
 
 def test_reachability_check_detects_a_blocked_door(apartments):

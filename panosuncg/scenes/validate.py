@@ -6,83 +6,27 @@ and benchmarks can use them to verify what the generator promises.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from panosuncg.scenes.classes import CLASS_ID
+from panosuncg.scenes.freespace import FreeSpace, compute_free_space
+
+__all__ = ["free_space_map", "instance_solids", "intersections", "unreachable_rooms"]
 
 
-@dataclass
-class FreeSpace:
-    """A top-down free-space grid: ``free[i, j]`` is cell (x0 + (j + .5) res, y0 + (i + .5) res).
-
-    ``free`` marks floor cells whose disc of radius ``clearance`` holds no geometry
-    in the height band ``z``; ``labels`` are its 8-connected components (0 = not free).
-    """
-
-    free: np.ndarray
-    labels: np.ndarray
-    x0: float
-    y0: float
-    res: float
-
-    def cell(self, xy) -> tuple[int, int]:
-        i = int(np.clip((xy[1] - self.y0) / self.res, 0, self.free.shape[0] - 1))
-        j = int(np.clip((xy[0] - self.x0) / self.res, 0, self.free.shape[1] - 1))
-        return i, j
-
-    def label_at(self, xy) -> int:
-        return int(self.labels[self.cell(xy)])
+def free_space_map(scene, res: float = 0.05, z: tuple[float, float] = (0.1, 1.9)) -> FreeSpace:
+    """Free space of ``scene``'s geometry (emitters ignored) on a ``res`` (m) grid, for a body
+    spanning heights ``z`` (m above the floor): the shared model of
+    :func:`panosuncg.scenes.freespace.compute_free_space`."""
+    return compute_free_space(scene.mesh(), cell=res, low=z[0], high=z[1])
 
 
-def free_space_map(scene, res: float = 0.05, clearance: float = 0.35, z: tuple[float, float] = (0.1, 1.9),
-                   sections: int = 10) -> FreeSpace:
-    """Free space for a body of radius ``clearance`` spanning heights ``z``, from geometry.
-
-    Occupied cells: the outlines of horizontal cross-sections of the mesh at
-    ``sections`` heights in ``z`` (walls and furniture sides), plus every surface that a
-    vertical ray from ``z[1]`` down meets above ``z[0]`` (table tops, beds). Floor cells
-    are where that ray reaches the floor (z < ``z[0]``). Emitters are ignored.
-    """
-    from scipy.ndimage import distance_transform_edt, label
-    from trimesh.intersections import mesh_multiplane
-
-    mesh = scene.mesh()
-    lo, hi = mesh.bounds
-    x0, y0 = lo[0] - 2 * res, lo[1] - 2 * res
-    W = int(np.ceil((hi[0] - x0) / res)) + 2
-    H = int(np.ceil((hi[1] - y0) / res)) + 2
-    occ = np.zeros((H, W), dtype=bool)
-    heights = np.linspace(z[0], z[1], sections)
-    segs, _, _ = mesh_multiplane(mesh, plane_origin=[0, 0, 0], plane_normal=[0, 0, 1], heights=heights)
-    for s in segs:
-        if len(s) == 0:
-            continue
-        s = np.asarray(s)[:, :, :2]
-        n = np.maximum(2, (np.linalg.norm(s[:, 1] - s[:, 0], axis=1) / (res / 2)).astype(int) + 2)
-        t = np.concatenate([np.linspace(0, 1, k) for k in n])
-        idx = np.repeat(np.arange(len(s)), n)
-        p = s[idx, 0] + (s[idx, 1] - s[idx, 0]) * t[:, None]
-        occ[((p[:, 1] - y0) / res).astype(int), ((p[:, 0] - x0) / res).astype(int)] = True
-    jj, ii = np.meshgrid(np.arange(W), np.arange(H))
-    xy = np.column_stack([x0 + (jj.ravel() + 0.5) * res, y0 + (ii.ravel() + 0.5) * res])
-    origins = np.column_stack([xy, np.full(len(xy), z[1])])
-    locs, idx, _ = mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(xy), 1)), multiple_hits=False)
-    hit_z = np.full(len(xy), np.nan)
-    hit_z[idx] = locs[:, 2]
-    floor = (hit_z < z[0]).reshape(H, W)
-    occ |= (hit_z >= z[0]).reshape(H, W)
-    free = floor & ~occ
-    free = distance_transform_edt(free) * res > clearance
-    labels, _ = label(free, structure=np.ones((3, 3)))
-    return FreeSpace(free, labels, float(x0), float(y0), res)
-
-
-def unreachable_rooms(scene, fs: FreeSpace | None = None) -> list[int]:
-    """Indices of rooms whose free centre is not free or not connected to room 0's."""
+def unreachable_rooms(scene, fs: FreeSpace | None = None, clearance: float = 0.35) -> list[int]:
+    """Indices of rooms whose free centre is not reachable from room 0's by a body of radius
+    ``clearance`` (m): the centre is not free, or not in the same connected free region."""
     fs = fs or free_space_map(scene)
-    labels = [fs.label_at(r.centre) for r in scene.rooms]
+    components = fs.components(clearance)
+    labels = [int(components[fs.nearest_cell(r.centre)]) for r in scene.rooms]
     if not labels:
         return []
     ref = labels[0]

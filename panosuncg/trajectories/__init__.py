@@ -8,8 +8,8 @@ Typical use::
         save_trajectory(traj, out / f"traj_{i:02d}")
 """
 
+from panosuncg.scenes.freespace import FreeSpace, compute_free_space
 from panosuncg.trajectories.config import TrajectoryConfig
-from panosuncg.trajectories.freespace import FreeSpace, compute_free_space
 from panosuncg.trajectories.noise import noisy_poses, simulate_imu
 from panosuncg.trajectories.planner import Planner, plan_trajectories
 from panosuncg.trajectories.plot import plot_trajectories

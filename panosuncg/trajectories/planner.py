@@ -1,6 +1,6 @@
 """Automatic camera trajectories: collision-free with a guaranteed clearance, smooth, reproducible.
 
-Pipeline per trajectory (all from the triangle mesh, :mod:`.freespace`):
+Pipeline per trajectory (all from the triangle mesh, :mod:`panosuncg.scenes.freespace`):
 
 1. free space at camera height, with the cells at least ``clearance + grid_margin``
    from any blocked cell as the *safe* set;
@@ -28,13 +28,12 @@ import numpy as np
 import trimesh
 from scipy import ndimage
 from scipy.ndimage import gaussian_filter1d
-from skimage.graph import MCP_Geometric
 
 from panosuncg import __version__
 from panosuncg.errors import PanosuncgError
+from panosuncg.scenes.freespace import FreeSpace, compute_free_space, least_cost_paths
 from panosuncg.trajectories._mesh import as_mesh
 from panosuncg.trajectories.config import TrajectoryConfig
-from panosuncg.trajectories.freespace import FreeSpace, compute_free_space
 from panosuncg.trajectories.noise import noise_model, noise_seed, noisy_poses
 from panosuncg.trajectories.orientation import camera_poses, smooth_noise
 from panosuncg.trajectories.trajectory import SCHEMA_VERSION, Trajectory
@@ -380,7 +379,7 @@ class Planner:
         cost = np.where(big, 1.0, np.inf)
         far = tuple(np.argwhere(big)[0])
         for _ in range(2):
-            d, _tb = MCP_Geometric(cost).find_costs([far])
+            _, d = least_cost_paths(cost, [far])
             d = np.where(np.isfinite(d), d, -1.0)
             far = np.unravel_index(int(np.argmax(d)), d.shape)
         span = float(d.max()) * fs.cell
@@ -447,7 +446,7 @@ class Planner:
         """Path cost to every cell (m, >= the metric geodesic), inf beyond ``radius`` or unreachable."""
         win = self._window(start, radius)
         sub = (start[0] - win[0].start, start[1] - win[1].start)
-        costs, _ = MCP_Geometric(self.cost[win]).find_costs([sub])
+        _, costs = least_cost_paths(self.cost[win], [sub])
         g = np.full(self.fs.shape, np.inf)
         g[win] = costs * self.fs.cell
         return g
@@ -505,13 +504,10 @@ class Planner:
             behind = np.zeros(cost.shape, dtype=bool)
             behind[tuple(tail.T)] = True
             behind = ndimage.binary_dilation(behind, iterations=3)
-            blocked = np.where(behind, np.inf, cost)
-            mcp = MCP_Geometric(blocked)
-            costs, _ = mcp.find_costs([here])
+            mcp, costs = least_cost_paths(np.where(behind, np.inf, cost), [here])
             if (np.isfinite(costs).sum()) * self.fs.cell**2 > 0.5:  # somewhere to go ahead
                 return mcp, costs
-        mcp = MCP_Geometric(cost)
-        return mcp, mcp.find_costs([here])[0]
+        return least_cost_paths(cost, [here])
 
     def _goal_candidates(self, g: np.ndarray, visited: np.ndarray, taken: np.ndarray, dist: np.ndarray,
                          remaining: float, cur: np.ndarray, heading: np.ndarray | None,

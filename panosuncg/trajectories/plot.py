@@ -9,8 +9,8 @@ import numpy as np
 import trimesh
 
 from panosuncg.fileio import atomic_path
+from panosuncg.scenes.freespace import FreeSpace
 from panosuncg.trajectories.config import TrajectoryConfig
-from panosuncg.trajectories.freespace import FreeSpace
 from panosuncg.trajectories.trajectory import Trajectory
 
 

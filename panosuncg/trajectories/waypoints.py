@@ -30,9 +30,9 @@ import numpy as np
 
 from panosuncg import __version__
 from panosuncg.errors import PanosuncgError
+from panosuncg.scenes.freespace import FreeSpace
 from panosuncg.trajectories._mesh import as_mesh
 from panosuncg.trajectories.config import TrajectoryConfig
-from panosuncg.trajectories.freespace import FreeSpace
 from panosuncg.trajectories.noise import noise_model, noise_seed, noisy_poses
 from panosuncg.trajectories.orientation import camera_poses, poses_from_angles, smooth_noise
 from panosuncg.trajectories.trajectory import SCHEMA_VERSION, Trajectory

@@ -1,20 +1,28 @@
-"""Free space at camera height, rasterised from the triangle mesh alone.
+"""The free-space model: a floor-plan grid of obstacles, walkable floor and clearance.
 
-Only the geometry is used (no generator metadata), so imported meshes work too:
+One model serves every stage that asks where a body fits: the scene validator
+(:mod:`panosuncg.scenes.validate`: every room reachable), furniture routing
+(:mod:`panosuncg.scenes.furniture.placement`: door corridors) and the trajectory
+planner (:mod:`panosuncg.trajectories.planner`). A :class:`FreeSpace` is built
 
-* obstacles: every triangle part between ``obstacle_low`` and ``obstacle_high`` above
-  the floor (clipped to that slab, projected to the floor plane, rasterised
-  conservatively: interiors by cell-centre inclusion, edges by dense sampling, so thin
-  vertical walls are never lost);
-* walkable floor: a downward ray from the slab's top at each cell centre must first
-  hit an upward-facing face near z = 0 (so the outside of a building, a hole, or the
-  inside of a piece of furniture is not walkable);
-* clearance: the Euclidean distance transform of the free cells, in metres.
+* from a triangle mesh (:func:`compute_free_space`, geometry only, so imported meshes
+  work too): obstacles are every triangle part between ``low`` and ``high`` above the
+  floor (clipped to that slab, projected to the floor plane, rasterised conservatively:
+  interiors by cell-centre inclusion, edges by dense sampling, so thin vertical walls are
+  never lost); walkable floor is where a downward ray from the slab's top first hits an
+  upward-facing face near z = 0 (so the outside of a building, a hole, or the inside of a
+  piece of furniture is not walkable);
+* or from floor-plan polygons (:meth:`FreeSpace.from_polygons`: a room's floor and the
+  footprints placed in it so far, by cell-centre inclusion).
 
-Since the slab spans every height within ``clearance`` of any camera, a camera at a
+Clearance is the Euclidean distance transform of the free cells (``scipy.ndimage``), in
+metres; reachability is its connected components (:meth:`FreeSpace.components`); routes
+are least-cost paths on the grid (:func:`least_cost_paths`, ``skimage.graph``).
+
+Since the mesh slab spans every height within ``clearance`` of any camera, a camera at a
 point whose planar clearance is ``c`` is at least ``c`` from the mesh in 3D (up to the
-grid's rasterisation error, which ``grid_margin`` absorbs and the exact mesh check in
-:mod:`panosuncg.trajectories.validate` verifies).
+grid's rasterisation error, which the planner's ``grid_margin`` absorbs and the exact mesh
+check in :mod:`panosuncg.trajectories.validate` verifies).
 """
 
 from __future__ import annotations
@@ -23,10 +31,14 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import shapely
 import trimesh
 from scipy import ndimage
+from skimage.graph import MCP_Geometric
 
 from panosuncg.errors import PanosuncgError
+
+__all__ = ["FreeSpace", "compute_free_space", "least_cost_paths"]
 
 # Largest candidate block evaluated at once when rasterising triangle interiors.
 _RASTER_CHUNK = 2_000_000
@@ -37,16 +49,18 @@ class FreeSpace:
     """A floor-plan grid. Arrays are indexed ``[row, col]`` = ``[iy, ix]``.
 
     Attributes:
-        origin: (2,) world xy of the centre of cell (0, 0), metres.
+        x: float64 [W], world x of the cell centres of each column, metres.
+        y: float64 [H], world y of the cell centres of each row, metres.
         cell: cell size, metres.
-        obstacle: bool [H, W], geometry inside the obstacle slab.
-        walkable: bool [H, W], floor found below the slab.
+        obstacle: bool [H, W], geometry inside the obstacle band.
+        walkable: bool [H, W], floor (found below the band, or inside the room polygon).
         dist: float64 [H, W], distance from each cell centre to the nearest blocked
             (obstacle or non-walkable) cell centre, metres; 0 on blocked cells.
-        low, high: the obstacle slab, metres above the floor.
+        low, high: the obstacle band, metres above the floor.
     """
 
-    origin: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
     cell: float
     obstacle: np.ndarray
     walkable: np.ndarray
@@ -54,18 +68,69 @@ class FreeSpace:
     low: float
     high: float
 
+    @classmethod
+    def from_masks(cls, x: np.ndarray, y: np.ndarray, cell: float, obstacle: np.ndarray, walkable: np.ndarray,
+                   low: float, high: float) -> FreeSpace:
+        """The grid of cell centres ``x`` [W] x ``y`` [H] with its clearance computed."""
+        dist = ndimage.distance_transform_edt(walkable & ~obstacle) * cell
+        return cls(x=x, y=y, cell=float(cell), obstacle=obstacle, walkable=walkable, dist=dist,
+                   low=float(low), high=float(high))
+
+    @classmethod
+    def from_polygons(cls, floor, obstacles, cell: float, low: float, high: float) -> FreeSpace:
+        """Free space of a floor polygon with obstacle footprints (shapely geometry or None).
+
+        Cell centres run from ``floor``'s lower bounds + ``cell / 2`` (``np.arange``) to its
+        upper bounds; a cell is walkable or an obstacle if its centre lies inside.
+        """
+        x0, y0, x1, y1 = floor.bounds
+        x, y = np.arange(x0 + cell / 2, x1, cell), np.arange(y0 + cell / 2, y1, cell)
+        X, Y = np.meshgrid(x, y)
+        walkable = shapely.contains_xy(floor, X, Y)
+        obstacle = np.zeros_like(walkable) if obstacles is None else shapely.contains_xy(obstacles, X, Y)
+        return cls.from_masks(x, y, cell, obstacle, walkable, low, high)
+
     @property
     def shape(self) -> tuple[int, int]:
         return self.dist.shape
+
+    @property
+    def origin(self) -> np.ndarray:
+        """(2,) world xy of the centre of cell (0, 0), metres."""
+        return np.array([self.x[0], self.y[0]])
+
+    @property
+    def free(self) -> np.ndarray:
+        """bool [H, W]: walkable and not an obstacle."""
+        return self.walkable & ~self.obstacle
 
     def to_grid(self, xy: np.ndarray) -> np.ndarray:
         """World xy [..., 2] -> fractional (row, col) [..., 2]."""
         rc = (np.asarray(xy, dtype=np.float64)[..., :2] - self.origin) / self.cell
         return rc[..., ::-1]
 
+    def nearest_cell(self, xy) -> tuple[int, int]:
+        """(row, col) of the cell centre nearest to world xy (2,), clipped to the grid."""
+        rc = np.clip(np.rint(self.to_grid(xy)), 0, np.array(self.shape) - 1).astype(int)
+        return int(rc[0]), int(rc[1])
+
     def to_world(self, rc: np.ndarray) -> np.ndarray:
-        """(row, col) [..., 2] (fractional allowed) -> world xy [..., 2]."""
-        return np.asarray(rc, dtype=np.float64)[..., ::-1] * self.cell + self.origin
+        """Integer (row, col) [..., 2] -> world xy [..., 2] of those cell centres."""
+        rc = np.asarray(rc)
+        return np.stack([self.x[rc[..., 1]], self.y[rc[..., 0]]], axis=-1)
+
+    def inside(self, polygon) -> np.ndarray:
+        """bool [H, W]: cell centres inside a shapely geometry."""
+        return shapely.contains_xy(polygon, *self._centres)
+
+    @cached_property
+    def _centres(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.meshgrid(self.x, self.y)
+
+    def components(self, clearance: float) -> np.ndarray:
+        """int [H, W]: 8-connected components of the cells with more than ``clearance`` (m), 0 elsewhere."""
+        labels, _ = ndimage.label(self.dist > clearance, structure=np.ones((3, 3)))
+        return labels
 
     def distance_at(self, xy: np.ndarray) -> np.ndarray:
         """Bilinearly interpolated clearance (m) at world xy [N, 2]; 0 outside the grid."""
@@ -89,6 +154,18 @@ class FreeSpace:
         h, w = self.shape
         x0, y0 = self.origin - self.cell / 2
         return (x0, x0 + w * self.cell, y0, y0 + h * self.cell)
+
+
+def least_cost_paths(cost: np.ndarray, sources) -> tuple[MCP_Geometric, np.ndarray]:
+    """Least-cost paths from ``sources`` (a list of (row, col)) over ``cost`` [H, W] (inf: blocked).
+
+    Returns:
+        ``(mcp, costs)``: ``mcp.traceback(cell)`` is the path [(row, col), ...] from a source
+        to ``cell``; ``costs`` [H, W] the accumulated cost in cells (inf where unreachable).
+    """
+    mcp = MCP_Geometric(cost)
+    costs, _ = mcp.find_costs(list(sources))
+    return mcp, costs
 
 
 def compute_free_space(
@@ -130,10 +207,8 @@ def compute_free_space(
     if not walkable.any():
         raise PanosuncgError("scene mesh has no walkable floor (no horizontal faces near z = 0)")
 
-    free = walkable & ~obstacle
-    dist = ndimage.distance_transform_edt(free) * cell
-    return FreeSpace(origin=origin, cell=float(cell), obstacle=obstacle, walkable=walkable,
-                     dist=dist, low=float(low), high=float(high))
+    return FreeSpace.from_masks(origin[0] + np.arange(w) * cell, origin[1] + np.arange(h) * cell, cell,
+                                obstacle, walkable, low, high)
 
 
 def _slab_triangles(mesh: trimesh.Trimesh, low: float, high: float) -> np.ndarray:
