@@ -7,7 +7,14 @@ import numpy as np
 import pytest
 
 from panosuncg._mitsuba import mitsuba
-from panosuncg.scenes.materials import SLOTS, Family, MaterialLibrary, slot_family
+from panosuncg.scenes.materials import (
+    RECIPES,
+    Family,
+    MaterialLibrary,
+    Slot,
+    slot_family,
+    slot_spec,
+)
 from panosuncg.scenes.mitsuba import _bsdf_dict
 
 
@@ -22,10 +29,22 @@ def test_slot_family_by_name_keyword_class_then_plastic(slot, cls, family):
     assert slot_family(slot, cls) == family
 
 
+def test_every_family_has_a_recipe_and_slots_resolve_to_their_spec():
+    assert set(RECIPES) == set(Family)
+    for slot in Slot:
+        assert slot_family(slot.value) == slot.spec.family and slot_spec(slot.value) is slot.spec
+    assert slot_spec("oak_dark").dark and slot_spec("white_lacquer").white and slot_spec("tap_brass").small
+    lib = MaterialLibrary(3, 64, 0.6)
+    small, large = lib.materials[lib.get(Slot.METAL)], lib.materials[lib.get(Slot.WOOD_LIGHT)]
+    assert small.texture.shape[0] == 32 and large.texture.shape[0] == 64
+    light, dark = (lib.materials[lib.get(s)].color for s in (Slot.WOOD_LIGHT, Slot.WOOD_DARK))
+    assert sum(light) > sum(dark)  # the scene's two wood tones
+
+
 def test_every_slot_makes_a_loadable_material_and_unknown_slots_never_fail():
     mi = mitsuba()
     lib = MaterialLibrary(11, 32, 0.6)
-    slots = [*SLOTS, "wall_0", "floor_1", "rug_a", "painting_0", "fabric_z", "chair_leg_metal", "cushion_b",
+    slots = [*Slot, "wall_0", "floor_1", "fabric_z", "chair_leg_metal", "cushion_b",
              "mystery", "handle_brass", "tv_glass", "lampshade_2"]
     for slot in slots:
         m = lib.materials[lib.get(slot, "dining_room", cls="clutter")]

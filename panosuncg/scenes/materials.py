@@ -7,10 +7,11 @@ wallpaper, fabric, metal, stone, leaves, cardboard, book spines, paintings and t
 view outside the windows. A :class:`Material` maps it onto meshes at
 ``texture_size_m`` metres per UV unit.
 
-A material slot (the string furniture and the layout ask for) resolves to a
-:class:`Family` (:func:`slot_family`): known slots by name, unknown ones by a keyword
-in the name (``"chair_leg_metal"`` -> metal), then by the object's class, then to
-painted plastic, so a new slot never fails. Each family has a physical finish
+A material slot is a :class:`Slot` (what the layout and the furniture ask for, each with
+its :class:`SlotSpec`: family, texture size, tone) or any other string, which resolves to a
+:class:`Family` (:func:`slot_family`) by a numbered prefix (``"wall_3"``), a keyword in the
+name (``"chair_leg_metal"`` -> metal), then by the object's class, then to painted plastic,
+so a new slot never fails. Each family has a texture recipe (:data:`RECIPES`) and a physical finish
 (:data:`FINISH`): diffuse fabrics, rough dielectric coats with highlights for
 paint, varnish, plastic, glaze and picture glass, conductors for metal fittings,
 with seeded roughness.
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import colorsys
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -305,10 +307,6 @@ FLOOR_BY_ROOM = {
 }
 
 
-# Materials of small parts: their textures are a quarter of the resolution.
-SMALL_PARTS = frozenset({"metal", "dark_metal", "screen", "soil", "pot", "lampshade", "ceramic", "plastic_white", "glass"})
-
-
 class Family(StrEnum):
     """What a material slot is made of; decides its texture recipe and physical finish."""
 
@@ -340,14 +338,97 @@ class Family(StrEnum):
 
 
 F = Family
-# The slots the generator asks for by name (shared vocabulary with furniture.py).
-SLOTS: dict[str, Family] = {
-    "ceiling": F.CEILING, "exterior": F.EXTERIOR, "wood_light": F.WOOD, "wood_dark": F.WOOD, "door_wood": F.WOOD,
-    "paint": F.PAINT, "white_paint": F.PAINT, "fabric_a": F.FABRIC, "fabric_b": F.FABRIC, "fabric_c": F.FABRIC,
-    "bedding": F.BEDDING, "metal": F.METAL, "dark_metal": F.DARK_METAL, "screen": F.SCREEN, "ceramic": F.CERAMIC,
-    "stone": F.STONE, "plastic_white": F.PLASTIC, "glass": F.GLASS, "leaves": F.LEAVES, "pot": F.POT, "soil": F.SOIL,
-    "cardboard": F.CARDBOARD, "books": F.BOOKS, "lampshade": F.LAMPSHADE, "light": F.LIGHT, "outside": F.OUTSIDE,
+
+
+class Slot(StrEnum):
+    """The material slots the generator asks for (layout and furniture); :attr:`spec` says
+    what each is made of. Per-room surfaces use :func:`floor_slot` and :func:`wall_slot`."""
+
+    CEILING = "ceiling"
+    EXTERIOR = "exterior"
+    WOOD_LIGHT = "wood_light"
+    WOOD_DARK = "wood_dark"
+    DOOR_WOOD = "door_wood"
+    PAINT = "paint"
+    WHITE_PAINT = "white_paint"
+    FABRIC_A = "fabric_a"
+    FABRIC_B = "fabric_b"
+    FABRIC_C = "fabric_c"
+    BEDDING = "bedding"
+    RUG_A = "rug_a"
+    RUG_B = "rug_b"
+    METAL = "metal"
+    DARK_METAL = "dark_metal"
+    SCREEN = "screen"
+    CERAMIC = "ceramic"
+    STONE = "stone"
+    PLASTIC_WHITE = "plastic_white"
+    GLASS = "glass"
+    LEAVES = "leaves"
+    POT = "pot"
+    SOIL = "soil"
+    CARDBOARD = "cardboard"
+    BOOKS = "books"
+    PAINTING_0 = "painting_0"
+    PAINTING_1 = "painting_1"
+    PAINTING_2 = "painting_2"
+    LAMPSHADE = "lampshade"
+    LIGHT = "light"
+    OUTSIDE = "outside"
+
+    @property
+    def spec(self) -> SlotSpec:
+        return SLOT_SPECS[self]
+
+
+@dataclass(frozen=True)
+class SlotSpec:
+    """What a slot is made of.
+
+    Attributes:
+        family: texture recipe and physical finish.
+        small: a small part (handles, screens, pots): a quarter of the texture resolution.
+        dark: wood in the scene's dark tone (else its light one).
+        white: plain white paint (else a colour of the scene's scheme).
+        accent: fabric hue offset in units of the scheme's accent (None: a random hue).
+    """
+
+    family: Family
+    small: bool = False
+    dark: bool = False
+    white: bool = False
+    accent: int | None = None
+
+
+SLOT_SPECS: dict[Slot, SlotSpec] = {
+    Slot.CEILING: SlotSpec(F.CEILING), Slot.EXTERIOR: SlotSpec(F.EXTERIOR),
+    Slot.WOOD_LIGHT: SlotSpec(F.WOOD), Slot.WOOD_DARK: SlotSpec(F.WOOD, dark=True), Slot.DOOR_WOOD: SlotSpec(F.WOOD),
+    Slot.PAINT: SlotSpec(F.PAINT), Slot.WHITE_PAINT: SlotSpec(F.PAINT, white=True),
+    Slot.FABRIC_A: SlotSpec(F.FABRIC, accent=0), Slot.FABRIC_B: SlotSpec(F.FABRIC, accent=1),
+    Slot.FABRIC_C: SlotSpec(F.FABRIC, accent=-1), Slot.BEDDING: SlotSpec(F.BEDDING),
+    Slot.RUG_A: SlotSpec(F.RUG), Slot.RUG_B: SlotSpec(F.RUG),
+    Slot.METAL: SlotSpec(F.METAL, small=True), Slot.DARK_METAL: SlotSpec(F.DARK_METAL, small=True),
+    Slot.SCREEN: SlotSpec(F.SCREEN, small=True), Slot.CERAMIC: SlotSpec(F.CERAMIC, small=True),
+    Slot.STONE: SlotSpec(F.STONE), Slot.PLASTIC_WHITE: SlotSpec(F.PLASTIC, small=True),
+    Slot.GLASS: SlotSpec(F.GLASS, small=True), Slot.LEAVES: SlotSpec(F.LEAVES), Slot.POT: SlotSpec(F.POT, small=True),
+    Slot.SOIL: SlotSpec(F.SOIL, small=True), Slot.CARDBOARD: SlotSpec(F.CARDBOARD), Slot.BOOKS: SlotSpec(F.BOOKS),
+    Slot.PAINTING_0: SlotSpec(F.PAINTING), Slot.PAINTING_1: SlotSpec(F.PAINTING), Slot.PAINTING_2: SlotSpec(F.PAINTING),
+    Slot.LAMPSHADE: SlotSpec(F.LAMPSHADE, small=True), Slot.LIGHT: SlotSpec(F.LIGHT), Slot.OUTSIDE: SlotSpec(F.OUTSIDE),
 }
+# Families whose textures are small whatever the slot's name.
+SMALL_FAMILIES = frozenset({F.METAL, F.DARK_METAL, F.SCREEN, F.GLASS})
+
+
+def floor_slot(room: int) -> str:
+    """The floor slot of room ``room`` (one material per room)."""
+    return f"floor_{room}"
+
+
+def wall_slot(room: int) -> str:
+    """The wall slot of the wall faces towards room ``room``."""
+    return f"wall_{room}"
+
+
 # Slot-name prefixes of numbered slots ("wall_3", "floor_0", "rug_b", "painting_2").
 PREFIXES: tuple[tuple[str, Family], ...] = (("wall_", F.WALL), ("floor_", F.FLOOR), ("fabric", F.FABRIC),
                                             ("rug", F.RUG), ("painting", F.PAINTING))
@@ -387,11 +468,11 @@ CLASS_FAMILY: dict[str, Family] = {
 def slot_family(slot: str, cls: str | None = None) -> Family:
     """The :class:`Family` of material slot ``slot`` (never fails).
 
-    Known slot, then numbered prefix, then the first keyword among the slot's words
+    A :class:`Slot`, then numbered prefix, then the first keyword among the slot's words
     (split at ``_``, ``-``, ``.``, spaces), then ``cls`` (the object's class name), then plastic.
     """
-    if slot in SLOTS:
-        return SLOTS[slot]
+    if slot in SLOT_SPECS:
+        return SLOT_SPECS[Slot(slot)].family
     for prefix, fam in PREFIXES:
         if slot.startswith(prefix):
             return fam
@@ -400,6 +481,15 @@ def slot_family(slot: str, cls: str | None = None) -> Family:
         if words & keys:
             return fam
     return CLASS_FAMILY.get(cls or "", F.PLASTIC)
+
+
+def slot_spec(slot: str, cls: str | None = None) -> SlotSpec:
+    """The :class:`SlotSpec` of any slot string: a :class:`Slot`'s own, else its
+    :func:`slot_family` with tone words read from the name (``"oak_dark"``, ``"white_lacquer"``)."""
+    if slot in SLOT_SPECS:
+        return SLOT_SPECS[Slot(slot)]
+    family, words = slot_family(slot, cls), set(slot.split("_"))
+    return SlotSpec(family, small=family in SMALL_FAMILIES, dark="dark" in words, white="white" in words)
 
 
 def _u(lo: float, hi: float):
@@ -457,13 +547,14 @@ class MaterialLibrary:
         """
         if slot not in self.index:
             self.index[slot] = len(self.materials)
-            self.materials.append(self._make(slot, room_type, slot_family(slot, cls)))
+            self.materials.append(self._make(str(slot), room_type, slot_spec(slot, cls)))
         return self.index[slot]
 
-    def _make(self, slot: str, room_type: str | None, family: Family) -> Material:
-        m = self._recipe(slot, room_type, family)
-        m.family = str(family)
-        self._finish(m, family, np.random.Generator(np.random.PCG64([self.seed, 5, *slot.encode()])))
+    def _make(self, slot: str, room_type: str | None, spec: SlotSpec) -> Material:
+        n = max(32, self.px // 4) if spec.small else self.px
+        m = RECIPES[spec.family](self, slot, spec, room_type, self._rng(slot), n)
+        m.family = str(spec.family)
+        self._finish(m, spec.family, np.random.Generator(np.random.PCG64([self.seed, 5, *slot.encode()])))
         return m
 
     @staticmethod
@@ -487,112 +578,172 @@ class MaterialLibrary:
         if m.kind == "roughplastic":
             m.roughness, m.ior = alpha(rng), ior(rng)
 
-    def _recipe(self, slot: str, room_type: str | None, family: Family) -> Material:
-        rng, n = self._rng(slot), self.px
-        if slot in SMALL_PARTS or family in (Family.METAL, Family.DARK_METAL, Family.SCREEN, Family.GLASS):
-            n = max(32, n // 4)
-        h = self.hue
-        words = set(slot.split("_"))
-        if family == Family.WALL:
-            if room_type == "bathroom" and rng.random() < 0.7:
-                c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.2), rng.uniform(0.8, 0.95))
-                return Material(slot, "roughplastic", c, tiles(rng, n, c, (0.6, 0.6, 0.6)), 0.15, rng.uniform(0.6, 1.2))
-            if rng.random() < 0.45:  # white-ish walls
-                c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.06), rng.uniform(0.78, 0.9))
-            else:
-                c = hsv(h + rng.uniform(-0.18, 0.18), rng.uniform(0.06, 0.25), rng.uniform(0.62, 0.86))
-            if rng.random() < 0.22:
-                a = hsv(h + self.scheme, rng.uniform(0.1, 0.35), rng.uniform(0.45, 0.8))
-                return Material(slot, "diffuse", c, wallpaper(rng, n, c, a), 0.5, rng.uniform(0.4, 0.9))
-            return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 1.5)
-        if family == Family.FLOOR:
-            kinds = FLOOR_BY_ROOM.get(room_type or "living_room", FLOOR_BY_ROOM["living_room"])
-            kind = kinds[int(rng.integers(len(kinds)))]
-            if kind == "planks":
-                w = _jitter(rng, self.wood_light if rng.random() < 0.6 else self.wood_dark, 0.1)
-                gl = rng.random() < self.glossy_p
-                return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), planks(rng, n, w), 0.25, rng.uniform(1.5, 2.5))
-            if kind == "carpet":
-                c = hsv(h + rng.uniform(-0.2, 0.2), rng.uniform(0.05, 0.35), rng.uniform(0.35, 0.75))
-                return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.5)
-            c = hsv(rng.uniform(0, 1), rng.uniform(0.0, 0.25), rng.uniform(0.45, 0.9))
-            chk = hsv(h, 0.1, 0.3) if rng.random() < 0.15 else None
-            return Material(slot, "roughplastic", c, tiles(rng, n, c, _jitter(rng, (0.55, 0.55, 0.52)), checker=chk), 0.2, rng.uniform(0.6, 1.6))
-        if family == Family.CEILING:
-            c = hsv(h, 0.02, 0.93)
-            return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 2.0)
-        if family == Family.EXTERIOR:
-            c = hsv(h, 0.05, 0.7)
-            return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 2.0)
-        if family == Family.WOOD:
-            w = _jitter(rng, self.wood_dark if "dark" in words else self.wood_light, 0.05)
-            gl = rng.random() < self.glossy_p
-            return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), wood(rng, n, w), 0.3, 1.0)
-        if family == Family.PAINT and "white" not in words:  # painted cabinet fronts
-            c = hsv(h + self.scheme * rng.choice([0, 1]), rng.uniform(0.0, 0.3), rng.uniform(0.35, 0.95))
-            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 1.0)
-        if family == Family.PAINT:
-            c = hsv(h, 0.02, 0.92)
-            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.35, 1.0)
-        if family == Family.FABRIC:
-            off = {"fabric_a": 0.0, "fabric_b": self.scheme, "fabric_c": -self.scheme}.get(slot, rng.uniform(0, 1))
-            c = hsv(h + off + rng.uniform(-0.04, 0.04), rng.uniform(0.15, 0.55), rng.uniform(0.3, 0.8))
-            return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
-        if family == Family.BEDDING:
-            c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.12), rng.uniform(0.82, 0.95))
-            return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
-        if family == Family.RUG:
-            c = hsv(h + rng.uniform(-0.3, 0.3), rng.uniform(0.2, 0.6), rng.uniform(0.3, 0.75))
-            a = hsv(h + self.scheme, rng.uniform(0.2, 0.5), rng.uniform(0.6, 0.9))
-            return Material(slot, "diffuse", c, patterned_rug(rng, n, c, a), 0.5, rng.uniform(0.8, 1.6))
-        if family == Family.METAL:
-            c = hsv(0, 0, rng.uniform(0.55, 0.85))
-            return Material(slot, "roughconductor", c, metal(rng, n, c), rng.uniform(0.15, 0.35), 0.5)
-        if family == Family.DARK_METAL:
-            c = hsv(0, 0, rng.uniform(0.12, 0.25))
-            return Material(slot, "roughplastic", c, metal(rng, n, c), 0.3, 0.5)
-        if family == Family.SCREEN:
-            c = (0.03, 0.03, 0.035)
-            return Material(slot, "roughplastic", c, metal(rng, n, c), 0.05, 0.5)
-        if family == Family.CERAMIC:
-            c = hsv(h, 0.02, 0.94)
-            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.08, 1.0)
-        if family == Family.STONE:
-            c = hsv(rng.uniform(0, 1), rng.uniform(0, 0.1), rng.uniform(0.3, 0.92))
-            v = np.asarray(c) * rng.uniform(0.4, 0.7)
-            return Material(slot, "roughplastic", c, stone(rng, n, c, v), 0.12, 0.8)
-        if family == Family.PLASTIC:
-            c = hsv(h, 0.02, rng.uniform(0.85, 0.95))
-            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.2, 1.0)
-        if family == Family.LEAVES:
-            c = hsv(rng.uniform(0.22, 0.36), rng.uniform(0.45, 0.75), rng.uniform(0.35, 0.6))
-            return Material(slot, "diffuse", c, leaves(rng, n, c), 0.5, 0.25)
-        if family == Family.POT:
-            c = hsv(rng.choice([0.05, 0.07, h]), rng.uniform(0.1, 0.6), rng.uniform(0.35, 0.85))
-            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 0.5)
-        if family == Family.SOIL:
-            c = (0.2, 0.14, 0.09)
-            return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.3)
-        if family == Family.CARDBOARD:
-            c = _jitter(rng, (0.66, 0.5, 0.33), 0.08)
-            return Material(slot, "diffuse", tuple(c), cardboard(rng, n, c), 0.5, 0.6)
-        if family == Family.BOOKS:
-            cols = np.array([hsv(rng.uniform(0, 1), rng.uniform(0.3, 0.8), rng.uniform(0.25, 0.8)) for _ in range(8)])
-            return Material(slot, "diffuse", tuple(cols.mean(0)), book_spines(rng, n, cols), 0.5, 0.5)
-        if family == Family.PAINTING:
-            cols = np.array([hsv(h + rng.uniform(-0.5, 0.5), rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.95)) for _ in range(4)])
-            return Material(slot, "diffuse", tuple(cols.mean(0)), painting(rng, n, cols), 0.5, 1.0)
-        if family == Family.LAMPSHADE:
-            c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.3), rng.uniform(0.8, 0.95))
-            return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
-        if family == Family.LIGHT:
-            return Material(slot, "diffuse", (0.9, 0.9, 0.9), None, 0.5, 1.0)
-        if family == Family.OUTSIDE:
-            tex = outside_view(rng, n)
-            return Material(slot, "diffuse", tuple(tex.reshape(-1, 3).mean(0) / 255), tex, 0.5, 4.0)
-        if family == Family.GLASS:  # opaque glassware: a dark tinted body under a smooth coat
-            c = hsv(rng.choice([0.33, 0.5, 0.58, h]), rng.uniform(0.05, 0.3), rng.uniform(0.05, 0.2))
-            return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.02, 0.5)
-        # Family.PLASTIC of an unknown slot: painted plastic in the scene's scheme.
-        c = hsv(h + self.scheme * rng.choice([0, 1, -1]), rng.uniform(0.0, 0.5), rng.uniform(0.3, 0.9))
-        return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.25, 1.0)
+
+# ----------------------------------------------------------------------------- recipes
+# One texture recipe per family: (library, slot, spec, room type, the slot's generator, texture px) -> Material.
+
+Recipe = Callable[[MaterialLibrary, str, SlotSpec, "str | None", np.random.Generator, int], Material]
+
+
+def _wall(lib, slot, spec, room_type, rng, n) -> Material:
+    h = lib.hue
+    if room_type == "bathroom" and rng.random() < 0.7:
+        c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.2), rng.uniform(0.8, 0.95))
+        return Material(slot, "roughplastic", c, tiles(rng, n, c, (0.6, 0.6, 0.6)), 0.15, rng.uniform(0.6, 1.2))
+    if rng.random() < 0.45:  # white-ish walls
+        c = hsv(h + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.06), rng.uniform(0.78, 0.9))
+    else:
+        c = hsv(h + rng.uniform(-0.18, 0.18), rng.uniform(0.06, 0.25), rng.uniform(0.62, 0.86))
+    if rng.random() < 0.22:
+        a = hsv(h + lib.scheme, rng.uniform(0.1, 0.35), rng.uniform(0.45, 0.8))
+        return Material(slot, "diffuse", c, wallpaper(rng, n, c, a), 0.5, rng.uniform(0.4, 0.9))
+    return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, 1.5)
+
+
+def _floor(lib, slot, spec, room_type, rng, n) -> Material:
+    kinds = FLOOR_BY_ROOM.get(room_type or "living_room", FLOOR_BY_ROOM["living_room"])
+    kind = kinds[int(rng.integers(len(kinds)))]
+    if kind == "planks":
+        w = _jitter(rng, lib.wood_light if rng.random() < 0.6 else lib.wood_dark, 0.1)
+        gl = rng.random() < lib.glossy_p
+        return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), planks(rng, n, w), 0.25, rng.uniform(1.5, 2.5))
+    if kind == "carpet":
+        c = hsv(lib.hue + rng.uniform(-0.2, 0.2), rng.uniform(0.05, 0.35), rng.uniform(0.35, 0.75))
+        return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.5)
+    c = hsv(rng.uniform(0, 1), rng.uniform(0.0, 0.25), rng.uniform(0.45, 0.9))
+    chk = hsv(lib.hue, 0.1, 0.3) if rng.random() < 0.15 else None
+    return Material(slot, "roughplastic", c, tiles(rng, n, c, _jitter(rng, (0.55, 0.55, 0.52)), checker=chk), 0.2,
+                    rng.uniform(0.6, 1.6))
+
+
+def _plaster(saturation: float, value: float, texture_size_m: float) -> Recipe:
+    """A plain plaster surface of the scene's hue (ceiling, facade)."""
+    def recipe(lib, slot, spec, room_type, rng, n) -> Material:
+        c = hsv(lib.hue, saturation, value)
+        return Material(slot, "diffuse", c, plaster(rng, n, c), 0.5, texture_size_m)
+    return recipe
+
+
+def _wood(lib, slot, spec, room_type, rng, n) -> Material:
+    w = _jitter(rng, lib.wood_dark if spec.dark else lib.wood_light, 0.05)
+    gl = rng.random() < lib.glossy_p
+    return Material(slot, "roughplastic" if gl else "diffuse", tuple(w), wood(rng, n, w), 0.3, 1.0)
+
+
+def _paint(lib, slot, spec, room_type, rng, n) -> Material:
+    if spec.white:
+        c = hsv(lib.hue, 0.02, 0.92)
+        return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.35, 1.0)
+    # painted cabinet fronts
+    c = hsv(lib.hue + lib.scheme * rng.choice([0, 1]), rng.uniform(0.0, 0.3), rng.uniform(0.35, 0.95))
+    return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 1.0)
+
+
+def _fabric(lib, slot, spec, room_type, rng, n) -> Material:
+    hue = rng.uniform(0, 1)  # drawn for every fabric, so the named ones keep their stream
+    # A plain 0.0 for the scheme's own hue: the colour's repr (float vs numpy float) enters the content hash.
+    off = hue if spec.accent is None else spec.accent * lib.scheme if spec.accent else 0.0
+    c = hsv(lib.hue + off + rng.uniform(-0.04, 0.04), rng.uniform(0.15, 0.55), rng.uniform(0.3, 0.8))
+    return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
+
+
+def _bedding(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(lib.hue + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.12), rng.uniform(0.82, 0.95))
+    return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
+
+
+def _rug(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(lib.hue + rng.uniform(-0.3, 0.3), rng.uniform(0.2, 0.6), rng.uniform(0.3, 0.75))
+    a = hsv(lib.hue + lib.scheme, rng.uniform(0.2, 0.5), rng.uniform(0.6, 0.9))
+    return Material(slot, "diffuse", c, patterned_rug(rng, n, c, a), 0.5, rng.uniform(0.8, 1.6))
+
+
+def _metal(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(0, 0, rng.uniform(0.55, 0.85))
+    return Material(slot, "roughconductor", c, metal(rng, n, c), rng.uniform(0.15, 0.35), 0.5)
+
+
+def _dark_metal(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(0, 0, rng.uniform(0.12, 0.25))
+    return Material(slot, "roughplastic", c, metal(rng, n, c), 0.3, 0.5)
+
+
+def _screen(lib, slot, spec, room_type, rng, n) -> Material:
+    c = (0.03, 0.03, 0.035)
+    return Material(slot, "roughplastic", c, metal(rng, n, c), 0.05, 0.5)
+
+
+def _ceramic(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(lib.hue, 0.02, 0.94)
+    return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.08, 1.0)
+
+
+def _stone(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(rng.uniform(0, 1), rng.uniform(0, 0.1), rng.uniform(0.3, 0.92))
+    v = np.asarray(c) * rng.uniform(0.4, 0.7)
+    return Material(slot, "roughplastic", c, stone(rng, n, c, v), 0.12, 0.8)
+
+
+def _plastic(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(lib.hue, 0.02, rng.uniform(0.85, 0.95))
+    return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.2, 1.0)
+
+
+def _leaves(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(rng.uniform(0.22, 0.36), rng.uniform(0.45, 0.75), rng.uniform(0.35, 0.6))
+    return Material(slot, "diffuse", c, leaves(rng, n, c), 0.5, 0.25)
+
+
+def _pot(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(rng.choice([0.05, 0.07, lib.hue]), rng.uniform(0.1, 0.6), rng.uniform(0.35, 0.85))
+    return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.3, 0.5)
+
+
+def _soil(lib, slot, spec, room_type, rng, n) -> Material:
+    c = (0.2, 0.14, 0.09)
+    return Material(slot, "diffuse", c, carpet(rng, n, c), 0.5, 0.3)
+
+
+def _cardboard(lib, slot, spec, room_type, rng, n) -> Material:
+    c = _jitter(rng, (0.66, 0.5, 0.33), 0.08)
+    return Material(slot, "diffuse", tuple(c), cardboard(rng, n, c), 0.5, 0.6)
+
+
+def _books(lib, slot, spec, room_type, rng, n) -> Material:
+    cols = np.array([hsv(rng.uniform(0, 1), rng.uniform(0.3, 0.8), rng.uniform(0.25, 0.8)) for _ in range(8)])
+    return Material(slot, "diffuse", tuple(cols.mean(0)), book_spines(rng, n, cols), 0.5, 0.5)
+
+
+def _painting(lib, slot, spec, room_type, rng, n) -> Material:
+    cols = np.array([hsv(lib.hue + rng.uniform(-0.5, 0.5), rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.95))
+                     for _ in range(4)])
+    return Material(slot, "diffuse", tuple(cols.mean(0)), painting(rng, n, cols), 0.5, 1.0)
+
+
+def _lampshade(lib, slot, spec, room_type, rng, n) -> Material:
+    c = hsv(lib.hue + rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.3), rng.uniform(0.8, 0.95))
+    return Material(slot, "diffuse", c, fabric(rng, n, c), 0.5, 0.3)
+
+
+def _light(lib, slot, spec, room_type, rng, n) -> Material:
+    return Material(slot, "diffuse", (0.9, 0.9, 0.9), None, 0.5, 1.0)
+
+
+def _outside(lib, slot, spec, room_type, rng, n) -> Material:
+    tex = outside_view(rng, n)
+    return Material(slot, "diffuse", tuple(tex.reshape(-1, 3).mean(0) / 255), tex, 0.5, 4.0)
+
+
+def _glass(lib, slot, spec, room_type, rng, n) -> Material:
+    """Opaque glassware: a dark tinted body under a smooth coat."""
+    c = hsv(rng.choice([0.33, 0.5, 0.58, lib.hue]), rng.uniform(0.05, 0.3), rng.uniform(0.05, 0.2))
+    return Material(slot, "roughplastic", c, plaster(rng, n, c), 0.02, 0.5)
+
+
+RECIPES: dict[Family, Recipe] = {
+    F.WALL: _wall, F.FLOOR: _floor, F.CEILING: _plaster(0.02, 0.93, 2.0), F.EXTERIOR: _plaster(0.05, 0.7, 2.0), F.WOOD: _wood,
+    F.PAINT: _paint, F.FABRIC: _fabric, F.BEDDING: _bedding, F.RUG: _rug, F.METAL: _metal, F.DARK_METAL: _dark_metal,
+    F.SCREEN: _screen, F.CERAMIC: _ceramic, F.STONE: _stone, F.PLASTIC: _plastic, F.GLASS: _glass, F.LEAVES: _leaves,
+    F.POT: _pot, F.SOIL: _soil, F.CARDBOARD: _cardboard, F.BOOKS: _books, F.PAINTING: _painting,
+    F.LAMPSHADE: _lampshade, F.LIGHT: _light, F.OUTSIDE: _outside,
+}
