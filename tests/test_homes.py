@@ -13,8 +13,8 @@ from panosuncg.errors import PanosuncgError
 from panosuncg.scenes import CLASS_ID, generate_scene, load_preset
 from panosuncg.scenes.classes import STRUCTURE
 from panosuncg.scenes.config import config_from_dict
+from panosuncg.scenes.furniture.parts import bevel_box, cushion
 from panosuncg.scenes.layout import HOME_ROOM_RANGE, OPEN_WIDTH, generate_plan
-from panosuncg.scenes.parts import bevel_box, cushion
 from panosuncg.trajectories.planner import plan_trajectories
 
 

@@ -54,14 +54,6 @@ def cylinder(center_xy, z0: float, z1: float, r0: float, r1: float | None = None
     return v, np.concatenate([side, caps]).astype(np.int64)
 
 
-def ellipsoid(center, radii, subdivisions: int = 1) -> Mesh:
-    """Icosphere scaled to an ellipsoid."""
-    import trimesh
-
-    s = trimesh.creation.icosphere(subdivisions=subdivisions)
-    return s.vertices * np.asarray(radii) + np.asarray(center), s.faces.astype(np.int64)
-
-
 def quad(p0, du, dv) -> Mesh:
     """Rectangle with corner ``p0`` and edges ``du``, ``dv``; normal = du x dv."""
     p0, du, dv = (np.asarray(x, dtype=np.float64) for x in (p0, du, dv))

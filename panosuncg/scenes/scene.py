@@ -16,7 +16,7 @@ from panosuncg.fileio import atomic_path, read_json, write_json
 from panosuncg.scenes.classes import CLASS_ID, CLASS_NAME
 from panosuncg.scenes.config import SceneConfig, config_from_dict, load_preset
 from panosuncg.scenes.geom import concat
-from panosuncg.scenes.materials import Material, MaterialLibrary
+from panosuncg.scenes.materials import Material, MaterialLibrary, Slot, floor_slot, wall_slot
 from panosuncg.scenes.model import Door, Room, SceneObject, Window, make_object
 
 GENERATOR = "panosuncg.scenes.procedural"
@@ -160,46 +160,46 @@ def generate_scene(seed: int, config: SceneConfig | None = None) -> Scene:
     H = plan.height
     polys = plan.polygons()
     for room, poly in zip(plan.rooms, polys, strict=True):
-        add("floor", room.type, layout.floor_mesh(poly, 0.0, up=True), f"floor_{room.index}", room.type)
+        add("floor", room.type, layout.floor_mesh(poly, 0.0, up=True), floor_slot(room.index), room.type)
         instance += 1
-        add("ceiling", room.type, layout.floor_mesh(poly, H, up=False), "ceiling")
+        add("ceiling", room.type, layout.floor_mesh(poly, H, up=False), Slot.CEILING)
         instance += 1
     for owner, mesh in sorted(layout.split_walls(plan, layout.wall_solid(plan)).items()):
         if owner < 0:
-            add("wall", "exterior", mesh, "exterior")
+            add("wall", "exterior", mesh, Slot.EXTERIOR)
         else:
-            add("wall", plan.rooms[owner].type, mesh, f"wall_{owner}", plan.rooms[owner].type)
+            add("wall", plan.rooms[owner].type, mesh, wall_slot(owner), plan.rooms[owner].type)
         instance += 1
-    frame_slot = "white_paint" if np.random.Generator(np.random.PCG64([seed, 4])).random() < 0.5 else "door_wood"
+    frame_slot = Slot.WHITE_PAINT if np.random.Generator(np.random.PCG64([seed, 4])).random() < 0.5 else Slot.DOOR_WOOD
     for d in plan.doors:
         if d.width > layout.OPEN_WIDTH:  # open plan: a bare opening
             continue
         add("door", "frame", layout.door_frame(plan, d), frame_slot)
         if d.rooms[1] < 0:
             leaf, handles = layout.door_leaf(plan, d)
-            add("door", "leaf", leaf, "door_wood")
-            add("door", "handle", handles, "metal")
+            add("door", "leaf", leaf, Slot.DOOR_WOOD)
+            add("door", "handle", handles, Slot.METAL)
         instance += 1
     # One emitter shape per room for its ceiling panels and one for its window views: few
     # emitters keep Mitsuba's next-event estimation (uniform over emitters) efficient.
     window_rad = config.lighting.window_radiance
     for w in plan.windows:
         frame, sill = layout.window_frame(plan, w)
-        add("window", "frame", frame, "white_paint")
-        add("window", "sill", sill, "white_paint")
+        add("window", "frame", frame, Slot.WHITE_PAINT)
+        add("window", "sill", sill, Slot.WHITE_PAINT)
         instance += 1
     for room in plan.rooms:
         views = [layout.window_view(plan, w) for w in plan.windows if w.room == room.index]
         if views:
-            add("outside", "view", concat(views), "outside", emission=(window_rad,) * 3)
+            add("outside", "view", concat(views), Slot.OUTSIDE, emission=(window_rad,) * 3)
             instance += 1
     fixtures: dict[int, list] = {}
     for room in plan.rooms:
         rad = config.lighting.ceiling_radiance * _exposure_gain(room, lib, plan)
         lights = layout.ceiling_lights(plan, room, config.lighting.light_area_fraction)
         fixtures[room.index] = [shapely.box(*fx[0][:, 0:2].min(0), *fx[0][:, 0:2].max(0)) for fx, _ in lights]
-        add("light", "fixture", concat([fx for fx, _ in lights]), "white_paint")
-        add("light", "panel", concat([em for _, em in lights]), "light", emission=(rad, rad * 0.97, rad * 0.9))
+        add("light", "fixture", concat([fx for fx, _ in lights]), Slot.WHITE_PAINT)
+        add("light", "panel", concat([em for _, em in lights]), Slot.LIGHT, emission=(rad, rad * 0.97, rad * 0.9))
         instance += 1
     fc = config.furniture
     for room in plan.rooms:
@@ -227,7 +227,8 @@ def _exposure_gain(room: Room, lib: MaterialLibrary, plan) -> float:
 
     perimeter = float(np.sum(np.linalg.norm(np.diff(np.asarray(room.interior + room.interior[:1]), axis=0), axis=1)))
     areas = np.array([room.area, room.area, perimeter * plan.height])
-    rho = float(np.dot(areas, [albedo(f"floor_{room.index}"), albedo("ceiling"), albedo(f"wall_{room.index}")]) / areas.sum())
+    rho = float(np.dot(areas, [albedo(floor_slot(room.index)), albedo(Slot.CEILING), albedo(wall_slot(room.index))])
+                / areas.sum())
     rho = min(max(rho, 0.1), 0.8)
     return float(np.clip(((1 - rho) / rho) / (0.45 / 0.55), 0.5, 2.0))
 
