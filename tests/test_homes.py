@@ -129,6 +129,29 @@ def test_bevelled_boxes_and_cushions_are_closed_and_fill_their_box():
     np.testing.assert_allclose(c.bounds, [[0, 0, 0], [0.5, 0.4, 0.15]], atol=1e-9)
 
 
+def test_items_take_their_sizes_from_the_dimension_tables():
+    from panosuncg.scenes.furniture import items
+    from panosuncg.scenes.furniture.dimensions import CABINETS, SIZES, TABLES
+    from panosuncg.scenes.materials import Slot
+
+    wood = Slot.WOOD_LIGHT
+    builders = [(SIZES["nightstand"], lambda r: items.nightstand(r, wood), 0.0),
+                (SIZES["wardrobe"], lambda r: items.wardrobe(r, wood), 0.0),
+                (SIZES["desk"], lambda r: items.desk(r, wood), 0.0), (SIZES["refrigerator"], items.refrigerator, 0.0),
+                (SIZES["bathtub"], items.bathtub, 0.2),  # its tap stands 0.2 m above the rim
+                *[(TABLES[k], lambda r, k=k: items.table(r, k, wood), 0.0) for k in TABLES],
+                *[(CABINETS[k], lambda r, k=k: items.cabinet(r, k, wood), 0.0) for k in CABINETS]]
+    for size, build, above in builders:
+        for seed in range(6):
+            lo, hi = build(np.random.default_rng(seed)).bounds()
+            w, _, h = hi - lo
+            assert size.width.lo - 1e-9 <= w <= size.width.hi + 0.03, (size, w)  # + a top's overhang
+            assert size.height.lo + above - 1e-9 <= h <= size.height.hi + above + 1e-9, (size, h)
+    w, d, h = SIZES["desk"].draw(np.random.default_rng(1))
+    r = np.random.default_rng(1)
+    assert (w, d, h) == (r.uniform(1.0, 1.6), r.uniform(0.6, 0.75), r.uniform(0.72, 0.76))  # drawn w, d, h in order
+
+
 def test_trajectories_plan_in_a_large_home():
     """(bench/bench_scenes.py --depth plans the paper build's 5 per scene in 100 homes.)"""
     scene = generate_scene(7)  # 10 rooms

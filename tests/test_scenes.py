@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -130,6 +131,18 @@ def test_identical_across_processes(tiny):
     assert json.loads(out) == generate_scene(9, tiny).content_hash()
 
 
+def test_scenes_match_the_recorded_hashes():
+    """Refactors keep scenes byte-identical: a few presets and seeds against hashes recorded before."""
+    from panosuncg.fileio import read_json
+    from panosuncg.scenes.scene import library_versions
+
+    rec = read_json(Path(__file__).parent / "assets" / "scene_hashes.json")
+    changed = {k: (v, library_versions().get(k)) for k, v in rec["libraries"].items() if library_versions().get(k) != v}
+    for key, hashes in rec["hashes"].items():
+        preset, seed = key.split("/")
+        assert generate_scene(int(seed), load_preset(preset)).content_hash() == hashes, (key, changed)
+
+
 def test_save_load_regenerates_bit_identically(tmp_path, apartments):
     scene = apartments[0]
     save_scene(scene, tmp_path / "s")
@@ -206,6 +219,30 @@ def test_every_room_reachable_on_free_space_map(apartments, tiny):
     for scene in [*apartments, generate_scene(4, tiny)]:
         fs = free_space_map(scene)
         assert unreachable_rooms(scene, fs, clearance=0.35) == [], scene.meta["seed"]
+
+
+def test_free_space_from_polygons_clearance_components_and_routes():
+    from shapely.geometry import box as sbox
+
+    from panosuncg.scenes.freespace import FreeSpace, least_cost_paths
+
+    # A 4 x 2 m room (with an alcove, so the grid reaches past its walls) split by a wall
+    # with a 0.6 m gap at y in [1.4, 2.0].
+    floor = sbox(0, 0, 4, 2).union(sbox(0, 2, 0.5, 3))
+    fs = FreeSpace.from_polygons(floor, sbox(1.9, 0, 2.1, 1.4), 0.1, 0.0, 2.0)
+    assert fs.shape == (30, 40) and fs.x[0] == pytest.approx(0.05) and fs.y[-1] == pytest.approx(2.95)
+    assert not fs.walkable[fs.nearest_cell((2.0, 2.5))]
+    assert fs.obstacle[fs.nearest_cell((2.0, 0.5))] and not fs.free[fs.nearest_cell((2.0, 0.5))]
+    assert fs.dist[fs.nearest_cell((1.05, 1.05))] == pytest.approx(0.9)  # to the wall's first cell, x = 1.95
+    np.testing.assert_allclose(fs.to_world(np.array(fs.nearest_cell((3.27, 0.52)))), (3.25, 0.55))
+    both = (fs.nearest_cell((0.5, 0.5)), fs.nearest_cell((3.5, 0.5)))
+    comp = fs.components(0.2)
+    assert comp[both[0]] == comp[both[1]] > 0  # joined through the gap
+    comp = fs.components(0.35)
+    assert comp[both[0]] != comp[both[1]]  # the gap is too narrow for 0.35 m
+    mcp, costs = least_cost_paths(np.where(fs.free, 1.0, np.inf), [both[0]])
+    path = np.asarray(mcp.traceback(both[1]))
+    assert np.isfinite(costs[both[1]]) and fs.to_world(path)[:, 1].max() > 1.4  # through the gap
 
 
 def test_reachability_check_detects_a_blocked_door(apartments):

@@ -81,7 +81,8 @@ class FreeSpace:
         """Free space of a floor polygon with obstacle footprints (shapely geometry or None).
 
         Cell centres run from ``floor``'s lower bounds + ``cell / 2`` (``np.arange``) to its
-        upper bounds; a cell is walkable or an obstacle if its centre lies inside.
+        upper bounds; a cell is walkable or an obstacle if its centre lies inside. The grid's
+        border is not blocked: a rectangular floor's clearance counts obstacles only.
         """
         x0, y0, x1, y1 = floor.bounds
         x, y = np.arange(x0 + cell / 2, x1, cell), np.arange(y0 + cell / 2, y1, cell)
