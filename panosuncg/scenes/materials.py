@@ -27,6 +27,13 @@ from enum import StrEnum
 
 import numpy as np
 
+__all__ = [
+    "CLASS_FAMILY", "FINISH", "FLOOR_BY_ROOM", "KEYWORDS", "METALS", "PREFIXES", "RECIPES", "SLOT_SPECS", "WOODS",
+    "Family", "Material", "MaterialLibrary", "Slot", "SlotSpec", "book_spines", "cardboard", "carpet", "fabric",
+    "floor_slot", "hsv", "leaves", "metal", "noise", "outside_view", "painting", "patterned_rug", "planks", "plaster",
+    "slot_family", "slot_spec", "stone", "tiles", "wall_slot", "wallpaper", "wood",
+]
+
 
 @dataclass
 class Material:
