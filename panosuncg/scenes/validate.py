@@ -6,10 +6,14 @@ and benchmarks can use them to verify what the generator promises.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from panosuncg.scenes.classes import CLASS_ID
-from panosuncg.scenes.freespace import FreeSpace, compute_free_space
+
+if TYPE_CHECKING:  # the model needs trimesh (the full install); importing the scenes part must not
+    from panosuncg.scenes.freespace import FreeSpace
 
 __all__ = ["free_space_map", "instance_solids", "intersections", "unreachable_rooms"]
 
@@ -18,6 +22,8 @@ def free_space_map(scene, res: float = 0.05, z: tuple[float, float] = (0.1, 1.9)
     """Free space of ``scene``'s geometry (emitters ignored) on a ``res`` (m) grid, for a body
     spanning heights ``z`` (m above the floor): the shared model of
     :func:`panosuncg.scenes.freespace.compute_free_space`."""
+    from panosuncg.scenes.freespace import compute_free_space
+
     return compute_free_space(scene.mesh(), cell=res, low=z[0], high=z[1])
 
 
