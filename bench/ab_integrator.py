@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 
 def main() -> None:
@@ -33,6 +35,8 @@ def main() -> None:
     ap.add_argument("--max-depth", type=int, default=8)
     ap.add_argument("--rr-depth", type=int, default=8, help="8 with --max-depth 8: no roulette")
     ap.add_argument("--pairs", type=int, default=4)
+    ap.add_argument("--name", default=None, help="record name (default ab_integrator_HEIGHT_sppN)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from panosuncg import scenes
@@ -72,6 +76,14 @@ def main() -> None:
         print(f"{k:5s} median {np.median(v):.3f} s  runs " + " ".join(f"{x:.3f}" for x in v) + f"  image mean {means[k]:.6f}")
     ratio = np.array(times["this"]) / np.array(times["other"])
     print("this/other per pair " + " ".join(f"{x:.3f}" for x in ratio) + f"  median {np.median(ratio):.3f}")
+    other_commit = subprocess.run(["git", "-C", args.other, "rev-parse", "HEAD"], capture_output=True, text=True).stdout
+    write_record(
+        args.name or f"ab_integrator_{args.height}_spp{args.spp}", path=args.json, parameters=vars(args),
+        what=f"`mi.render` of apartment seed 1000 at {args.height}x{2 * args.height}, {args.spp} spp, {args.max_depth} "
+             f"segments, roulette from {args.rr_depth}: this tree's path tracer against another checkout's, alternating",
+        figures={"this_s": (float(np.median(times["this"])), "s"), "other_s": (float(np.median(times["other"])), "s"),
+                 "this_over_other": (float(np.median(ratio)), "x")},
+        data={"times": times, "image_means": means, "other_commit": other_commit.strip()})
 
 
 if __name__ == "__main__":

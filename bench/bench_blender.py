@@ -17,7 +17,7 @@ CPU with the same thread count. ``compare`` prints the throughput ratio (with ``
 against the median of Mitsuba timed both before and after Cycles), the noise (RMSE in
 8-bit sRGB against each renderer's own high-sample reference) at each sample count, and
 the ratio at equal noise (Mitsuba's noise scaled as 1/sqrt(spp) to Cycles' at its highest
-sample count).
+sample count) and writes them as a record (``bench/record.py``) in ``bench/results/``.
 Bounces: Mitsuba ``max_depth = d`` (d path segments) corresponds to Cycles
 ``max_bounces = d - 1``. Russian roulette: Mitsuba's ``rr_depth = r`` (roulette on the rays
 leaving the r-th surface hit and later) is Cycles ``min_light_bounces = r - 1`` (its
@@ -97,7 +97,8 @@ def prepare(args) -> None:
     meta = {"T_wc": T.tolist(), "height": args.height, "spp": args.spp, "max_depth": args.max_depth, "rr_depth": args.rr_depth,
             "light_sampling": args.light_sampling, "threads": args.threads, "mitsuba_s": float(np.median(times)), "mitsuba_s_runs": times,
             "mitsuba_cpu_s": float(np.median(cpu)), "mitsuba_cpu_s_runs": cpu, "mitsuba_noise_s": noise,
-            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant(), "machine": machine_info()}
+            "ref_spp": args.ref_spp, "noise_spp": args.noise_spp, "variant": mitsuba().variant(), "machine": machine_info(),
+            "preset": args.preset, "seed": args.seed}
     ref = FrameRenderer(d, scenes.shape_labels(d), RenderSettings(height=args.height, spp=args.ref_spp,
                                                                  max_depth=args.max_depth, rr_depth=args.rr_depth,
                                                                  light_sampling=args.light_sampling, denoise=False, modalities=("rgb",)))
@@ -264,6 +265,22 @@ def compare(args) -> None:
            "equal_noise": equal_noise, "cycles_over_mitsuba_mean": same_scene}
     print(json.dumps(res, indent=2))
     (out / "compare.json").write_text(json.dumps(res, indent=2))
+    from record import (
+        write_record,  # here, not at the top: the ``cycles`` step runs in Blender's Python
+    )
+
+    scene = f"{meta.get('preset', 'scene')}_{meta.get('seed', 0)}"
+    write_record(
+        args.name or f"blender_{scene}_rr{meta.get('rr_depth')}", path=args.json, machine=meta.get("machine"),
+        parameters={**{k: meta.get(k) for k in ("preset", "seed", "height", "spp", "max_depth", "rr_depth",
+                                                 "light_sampling", "threads", "ref_spp", "noise_spp")},
+                    "dir": str(out), "retime": args.retime},
+        what=f"Mitsuba (ours) against Blender Cycles {cyc['blender']} on the same scene, pose and lights at "
+             f"{res['resolution']}, {meta['spp']} spp, {meta['max_depth']} segments: wall-time ratio at equal samples "
+             "and at equal noise",
+        figures={"mitsuba_s": (t_m, "s"), "cycles_s": (t_c, "s"), "speedup": (t_c / t_m, "x"),
+                 "speedup_cpu": (c_c / c_m, "x"), "speedup_equal_noise": (equal_noise["speedup"], "x")},
+        data=res)
 
 
 def main() -> None:
@@ -290,6 +307,8 @@ def main() -> None:
         if name == "compare":
             q.add_argument("--retime", action="store_true",
                            help="time Mitsuba again after Cycles; the ratio uses the median of all its runs")
+            q.add_argument("--name", default=None, help="record name (default blender_PRESET_SEED_rrR)")
+            q.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     {"prepare": prepare, "cycles": cycles, "compare": compare}[args.step](args)
 

@@ -14,6 +14,7 @@ DataLoader workers.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import tempfile
 import time
@@ -22,6 +23,7 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)  # noqa: E402
 
 
 def _throughput(ds, workers: int, epochs: int) -> float:
@@ -49,6 +51,8 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=12, help="frames per trajectory of the rendered dataset")
     ap.add_argument("--workers", type=int, nargs="+", default=[0, 2])
     ap.add_argument("--epochs", type=int, default=2, help="timed epochs per configuration")
+    ap.add_argument("--name", default=None, help="record name (default data_reader)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     # DataLoader workers run torch single-threaded; do the same in the main process, where
     # OpenMP barriers on this shared 2-core machine cost more than tiny tensor ops
@@ -75,12 +79,14 @@ def main() -> None:
     ]
     print("| configuration | workers | snippets/s | RGB frames/s |")
     print("|---|---|---|---|")
+    rows = []
     for name, kw in configs:
         for workers in args.workers:
             if kw.get("cache") is True and workers:
                 continue  # a memory cache lives in each worker process, so it only helps with workers=0
             ds = torch.utils.data.ConcatDataset([PanoSequenceDataset(root, s, **kw) for s in ("train", "val")])
             rate = _throughput(ds, workers, args.epochs)
+            rows.append({"configuration": name, "workers": workers, "snippets_per_s": rate})
             print(f"| {name} | {workers} | {rate:.1f} | {3 * rate:.1f} |")
     t = time.perf_counter()
     report = check_dataset(root)
@@ -89,6 +95,13 @@ def main() -> None:
     print(f"\ncheck_dataset: {frames} frames, {report.summary['geometry']['pairs']} geometric pairs, "
           f"{dt:.1f} s ({frames / dt:.1f} frames/s), ok={report.ok}, "
           f"ratio median {report.summary['geometry']['ratio_median']:.2f}")
+    figures = {re.sub(r"[^a-z0-9]+", "_", f"{r['configuration']} w{r['workers']}".lower()).strip("_") + "_snippets_per_s":
+               (r["snippets_per_s"], "snippets/s") for r in rows}
+    write_record(
+        args.name or "data_reader", path=args.json, parameters=vars(args) | {"native_height": native},
+        what="`PanoSequenceDataset` snippets per second through a DataLoader (3-frame snippets, batch 4) and the "
+             "time of `check_dataset`",
+        figures=figures | {"check_dataset_s": (dt, "s")}, data={"rows": rows, "check": report.summary})
 
 
 if __name__ == "__main__":

@@ -15,11 +15,10 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
-from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 
 def main() -> None:
@@ -32,7 +31,8 @@ def main() -> None:
     ap.add_argument("--rr-depth", type=int, default=9, help="9 with max-depth 8: no roulette")
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--rounds", type=int, default=2)
-    ap.add_argument("--json", default=None, help="write results here")
+    ap.add_argument("--name", default=None, help="record name (default emitter_table_PRESET_HEIGHT)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from panosuncg import scenes
@@ -63,9 +63,16 @@ def main() -> None:
             print(f"round {rnd} {variant:22s} {rows[-1]['frame_s']:.2f} s/frame  mean {rows[-1]['image_mean']:.5f}",
                   flush=True)
             del r
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"args": vars(args), "machine": machine_info(), "rows": rows}, f, indent=2)
+    med = {v: float(np.median([r["frame_s"] for r in rows if r["variant"] == v])) for v in ("mitsuba emitter calls",
+                                                                                         "triangle table")}
+    write_record(
+        args.name or f"emitter_table_{args.preset}_{args.height}", path=args.json, parameters=vars(args),
+        what=f"Seconds per {args.height}x{2 * args.height} {args.spp}-spp frame ({args.max_depth} segments, roulette from "
+             f"{args.rr_depth}) with Mitsuba's emitter calls and with the light-triangle table, alternating",
+        figures={"emitter_calls_frame_s": (med["mitsuba emitter calls"], "s"),
+                 "triangle_table_frame_s": (med["triangle table"], "s"),
+                 "table_over_calls": (med["triangle table"] / med["mitsuba emitter calls"], "x")},
+        data={"rows": rows})
 
 
 if __name__ == "__main__":

@@ -6,26 +6,23 @@ written to disk) and records per frame: the mean sRGB value (0-255, all channels
 fraction of pixels with a channel at 255 (clipped), the same without the pixels that see
 a light or a window panel (emitters may clip; surfaces should not), the fraction of dark
 pixels (all channels < 16), and the scene's daylight (sun elevation, cloudiness,
-sun irradiance). Writes a JSON record (command, parameters, machine, commit, per-frame
-rows, summary percentiles) to ``--json``.
+sun irradiance). Writes a record (``bench/record.py``: command, parameters, machine, commit, per-frame
+rows, summary percentiles) in ``bench/results/``.
 
 Usage::
 
-    .venv/bin/python bench/bench_exposure.py --scenes 20 --frames 3 --height 128 \\
-        --json bench/results/exposure.json
+    .venv/bin/python bench/bench_exposure.py --scenes 20 --frames 3 --height 128
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 
 def frame_stats(rgb: np.ndarray, semantic: np.ndarray, emitters: tuple[int, ...]) -> dict:
@@ -44,7 +41,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--frames", type=int, default=3)
     ap.add_argument("--height", type=int, default=128)
-    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--name", default=None, help="record name (default exposure_PRESET)")
+    ap.add_argument("--json", type=Path, default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from panosuncg import scenes
@@ -82,18 +80,16 @@ def main() -> None:
     summary["frames_mean_below_60"] = int(sum(r["mean"] < 60 for r in rows))
     summary["frames_mean_above_190"] = int(sum(r["mean"] > 190 for r in rows))
     print(json.dumps(summary, indent=1))
-    if args.json:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "panosuncg"], capture_output=True,
-                                    text=True).stdout.strip())
-        rec = {"command": " ".join([Path(sys.executable).name, *sys.argv]), "parameters": vars(args) | {"json": str(args.json)},
-               "machine": machine_info(), "commit": commit, "dirty": dirty,
-               "wall_s": round(time.perf_counter() - t0, 1), "summary": summary, "rows": rows}
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(rec, indent=1))
-        tmp.replace(args.json)
-
+    write_record(
+        args.name or f"exposure_{args.preset}", path=args.json, parameters=vars(args),
+        what=f"Exposure of {args.preset} frames at {args.height}x{2 * args.height} ({args.scenes} scenes x {args.frames} "
+             "frames): mean 8-bit sRGB level and the share of clipped and dark pixels",
+        figures={"mean_level_p50": (summary["mean"]["p50"], ""), "clipped_share_mean": (summary["clipped"]["mean"], ""),
+                 "clipped_surfaces_share_mean": (summary["clipped_surfaces"]["mean"], ""),
+                 "dark_share_mean": (summary["dark"]["mean"], ""),
+                 "frames_mean_outside_60_190": (summary["frames_mean_below_60"] + summary["frames_mean_above_190"],
+                                                "frames")},
+        data={"wall_s": round(time.perf_counter() - t0, 1), "summary": summary, "rows": rows})
 
 if __name__ == "__main__":
     main()

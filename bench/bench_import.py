@@ -1,7 +1,7 @@
 """Import of a big scan-like mesh: wall time and peak memory of ``panosuncg scene import``.
 
     .venv/bin/python bench/bench_import.py [--triangles 1000000] [--seed 3] [--mesh FILE] [--plan]
-                                          [--json bench/results/import_1m.json]
+                                          [--name NAME] [--json PATH]
 
 Without ``--mesh``, a "typical apartment scan" is made from a procedural apartment (seed
 ``--seed``): all geometry as one mesh, its largest triangles split until there are at least
@@ -17,7 +17,6 @@ is planned on the imported folder too (``trajectory plan --count 1``), also in a
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import subprocess
@@ -29,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import machine_info  # noqa: E402
+from record import write_record  # noqa: E402
 
 
 def make_scan(path: Path, triangles: int, seed: int) -> int:
@@ -81,7 +80,8 @@ def main() -> None:
     ap.add_argument("--mesh", type=Path, default=None, help="import this file instead of the made scan")
     ap.add_argument("--plan", action="store_true", help="also plan one trajectory on the imported scene")
     ap.add_argument("--keep", type=Path, default=None, help="also copy the made scan here")
-    ap.add_argument("--json", type=Path, default=ROOT / "bench" / "results" / "import_1m.json")
+    ap.add_argument("--name", default=None, help="record name (default import_1m for the made scan, else import_FILE)")
+    ap.add_argument("--json", type=Path, default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     exe = str(Path(sys.executable).with_name("panosuncg"))
     with tempfile.TemporaryDirectory() as tmp:
@@ -99,33 +99,24 @@ def main() -> None:
         imp = run_child([exe, "scene", "import", str(mesh), "--out", str(tmp / "scene")])
         print(f"import: {imp['wall_s']} s wall, {imp['cpu_s']} s CPU, peak {imp['peak_rss_mib']} MiB")
         print("\n".join("  " + line for line in imp["stderr"]))
-        record = {
-            "bench": "bench_import.py", "command": " ".join(sys.argv),
-            "parameters": {"triangles": n, "seed": args.seed, "mesh": str(args.mesh) if args.mesh else "made scan",
-                           "file_mib": round(mesh.stat().st_size / 2**20, 1)},
-            "machine": machine_info(), "commit": _commit(),
-            "import": imp,
-            "limits": {"wall_s": 10.0, "peak_rss_mib": 2048.0},
-            # on a shared machine the wall time includes waiting for a core; CPU time does not
-            "within_limits": {"wall": imp["wall_s"] < 10.0, "cpu": imp["cpu_s"] < 10.0,
-                              "memory": imp["peak_rss_mib"] < 2048.0},
-        }
+        parameters = {"triangles": n, "seed": args.seed, "mesh": str(args.mesh) if args.mesh else "made scan",
+                      "file_mib": round(mesh.stat().st_size / 2**20, 1), "plan": args.plan}
+        data = {"import": imp, "limits": {"wall_s": 10.0, "peak_rss_mib": 2048.0},
+                # on a shared machine the wall time includes waiting for a core; CPU time does not
+                "within_limits": {"wall": imp["wall_s"] < 10.0, "cpu": imp["cpu_s"] < 10.0,
+                                  "memory": imp["peak_rss_mib"] < 2048.0}}
         if args.plan:
             plan = run_child([exe, "trajectory", "plan", str(tmp / "scene"), "--count", "1", "--no-plot",
                               "--out", str(tmp / "trajs")])
             print(f"plan: {plan['wall_s']} s, peak (of all children so far) {plan['peak_rss_mib']} MiB")
-            record["plan"] = plan
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"wrote {args.json}")
-
-
-def _commit() -> str:
-    res = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
-    dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
-                           capture_output=True, text=True).stdout.strip()
-    return res.stdout.strip() + ("+dirty" if dirty else "")
-
+            data["plan"] = plan
+    name = args.name or ("import_1m" if args.mesh is None and n == 1_000_002 else
+                         f"import_{args.mesh.stem if args.mesh else n}".lower().replace("-", "_"))
+    write_record(name, path=args.json, parameters=parameters, data=data,
+                 what=f"`panosuncg scene import` of {'a made scan' if args.mesh is None else args.mesh.name} "
+                      f"({parameters['file_mib']} MiB): wall time, CPU time and peak memory",
+                 figures={"wall_s": (imp["wall_s"], "s"), "cpu_s": (imp["cpu_s"], "s"),
+                          "peak_rss_mib": (imp["peak_rss_mib"], "MiB")})
 
 if __name__ == "__main__":
     main()

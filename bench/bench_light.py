@@ -15,11 +15,10 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
-from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 
 def main() -> None:
@@ -29,7 +28,8 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=256)
     ap.add_argument("--poses", type=int, default=3)
     ap.add_argument("--ref-spp", type=int, default=512)
-    ap.add_argument("--json", default=None, help="write results here")
+    ap.add_argument("--name", default=None, help="record name (default light_PRESET_SEED_HEIGHT)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from panosuncg import scenes
@@ -74,9 +74,13 @@ def main() -> None:
                          "rgb_s": float(np.median(secs)), "load_s": load_s})
             print(f"{spp:>3} spp  denoise={denoise!s:<5} {ls:<8} MAE {np.mean(err):6.2f}  RMSE {np.mean(sq):6.2f}  "
                   f"mean/ref {np.mean(mean):.4f}  RGB {np.median(secs):.3f} s  load {load_s:.2f} s", flush=True)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"args": vars(args), "machine": machine_info(), "rows": rows}, f, indent=2)
+    write_record(
+        args.name or f"light_{args.preset}_{args.seed}_{args.height}", path=args.json, parameters=vars(args),
+        what=f"Error (MAE of 8-bit sRGB against a {args.ref_spp}-spp reference) and RGB time of the light choices "
+             "(uniform, grid) at each sample count, raw and denoised",
+        figures={f"{r['light_sampling']}_spp{r['spp']}_{'oidn' if r['denoise'] else 'raw'}_mae": (r["mae_srgb8"], "")
+                 for r in rows},
+        data={"rows": rows})
 
 
 if __name__ == "__main__":

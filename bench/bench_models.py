@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import torch
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 from panosuncg.geometry import cube_to_equi, equi_to_cube
 from panosuncg.models.networks import DepthPoseModel
@@ -71,7 +72,9 @@ def main() -> None:
     ap.add_argument("--min-seconds", type=float, default=2.0)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
-    ap.add_argument("--out", type=Path, default=Path(__file__).parent)
+    ap.add_argument("--out", type=Path, default=Path(__file__).parent, help="folder of the plot")
+    ap.add_argument("--name", default=None, help="record name (default models_speed_DEVICE)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -121,6 +124,14 @@ def main() -> None:
         path = args.out / f"models_speed_{device.type}.png"
         fig.savefig(path, dpi=120)
         print(f"\nplot: {path}")
+    write_record(
+        args.name or f"models_speed_{device.type}", path=args.json, parameters=vars(args) | {"device_name": label},
+        what=f"Inference frames per second of the cubemap and EQUI DispNet (width_mult {args.width_mult}, "
+             f"{args.levels} levels, batch 1, {label}), the cubemap's including its equirect/cube conversions",
+        figures={f"cube_over_equi_{h}": (sp, "x") for h, _, _, sp, _ in rows}
+        | {f"cube_fps_{h}": (fc, "fps") for h, fc, _, _, _ in rows} | {f"equi_fps_{h}": (fe, "fps") for h, _, fe, _, _ in rows},
+        data={"rows": [dict(zip(("height", "cube_fps", "equi_fps", "speedup", "conversion_share"), r, strict=True))
+                       for r in rows]})
 
 
 if __name__ == "__main__":

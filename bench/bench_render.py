@@ -1,4 +1,4 @@
-"""Rendering and build throughput on this machine (results go to bench/RESULTS.md).
+"""Rendering and build throughput on this machine (a record in bench/results/, see bench/record.py).
 
 Measures, on a generated scene and a planned trajectory:
 
@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 
 def median(xs: list[float]) -> float:
@@ -296,41 +296,62 @@ def main() -> None:
                     help="only the quality table: error vs a converged render at --height for QUALITY_CONFIGS")
     ap.add_argument("--guides", type=int, default=None, metavar="SEED",
                     help="only the guide-ray table: scene SEED of --preset at --height and --spp, each GUIDE_PATTERNS entry")
-    ap.add_argument("--json", default=None, help="write results here")
+    ap.add_argument("--name", default=None, help="record name (default render_PRESET_HEIGHT)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from panosuncg.dataset.config import load_build_config
     from panosuncg.render.renderer import RenderSettings
 
+    settings = {"preset": args.preset, "height": args.height}
     if args.quality or args.guides is not None:
         rows = (quality_table(args.preset, args.height) if args.quality
                 else guide_table(args.preset, args.guides, args.height, args.spp or RenderSettings().spp))
-        if args.json:
-            Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+        kind = "quality" if args.quality else "guides"
+        key = (lambda r: f"spp{r['spp']}_depth{r['max_depth']}_rr{r['rr_depth']}_{r['oidn'].replace('-', 'raw')}"
+               ) if args.quality else (lambda r: r["guides"].replace(" ", "_").replace("-", "_"))
+        write_record(
+            args.name or f"render_{kind}_{args.preset}_{args.height}", path=args.json, parameters=vars(args),
+            what=("Error (MAE of 8-bit sRGB) of each path-tracer setting against a converged render, and its RGB stage time"
+                  if args.quality else "Error (MAE of 8-bit sRGB) of the denoised frame for each guide-ray pattern"),
+            figures={f"{key(r)}_mae": (r["mae"], "") for r in rows}, data={"rows": rows})
         return
     dflt = RenderSettings()
     spp, depth, quality = args.spp or dflt.spp, args.max_depth or dflt.max_depth, args.oidn or dflt.denoise_quality
     rr = args.rr_depth or dflt.rr_depth
-    res = {"machine": machine_info(),
-           "settings": {"preset": args.preset, "height": args.height, "spp": spp, "max_depth": depth, "rr_depth": rr,
+    res = {"settings": {**settings, "spp": spp, "max_depth": depth, "rr_depth": rr,
                         "oidn": "off" if args.no_denoise else quality}}
-    res["frame"] = frame_benchmark(args.preset, args.height, spp, depth, rr, args.frames, quality, not args.no_denoise)
+    load_before = os.getloadavg()
+    res["frame"] = frame = frame_benchmark(args.preset, args.height, spp, depth, rr, args.frames, quality,
+                                           not args.no_denoise)
     paper = load_build_config("panosuncg")
     n = paper.scenes.count * paper.trajectories.count * paper.trajectory_config().frames
     scale = (paper.render.height / args.height) ** 2
     res["projection_panosuncg"] = {
         "frames": n, "assumes": "measured frame time scaled by pixel count to the preset's height",
-        "core_hours_from_cpu_time": n * res["frame"]["frame_total_cpu_s"] * scale / 3600,
+        "core_hours_from_cpu_time": n * frame["frame_total_cpu_s"] * scale / 3600,
     }
     if args.dask:
         with tempfile.TemporaryDirectory() as tmp:
             res["dask"] = dask_scaling(Path(tmp))
-    res["machine"]["loadavg_after"] = os.getloadavg()
-    text = json.dumps(res, indent=2, default=float)
-    print(text)
-    if args.json:
-        Path(args.json).write_text(text + "\n")
-
+    res["loadavg_before"] = load_before
+    print(json.dumps(res, indent=2, default=float))
+    figures = {"pipelined_frame_s": (frame["pipelined_frame_s"], "s"),
+               "pipelined_frame_cpu_s": (frame["pipelined_frame_cpu_s"], "s"),
+               "frame_one_at_a_time_s": (frame["frame_total_s"], "s"),
+               "bare_mi_render_s": (frame["bare_loop_s"], "s"), "bare_frozen_mi_render_s": (frame["bare_frozen_loop_s"], "s"),
+               "peak_rss_mib": (frame["peak_rss_mib"], "MiB"),
+               "core_hours_panosuncg": (res["projection_panosuncg"]["core_hours_from_cpu_time"], "core-hours")}
+    figures |= {f"{k}_s": (frame[f"{k}_s"], "s") for k in ("oidn", "guides", "geometry") if f"{k}_s" in frame}
+    if args.dask:
+        figures |= {f"dask_{w}_frames_per_s": (v["frames_per_s"], "frames/s") for w, v in res["dask"].items()}
+    oidn = "no OIDN" if args.no_denoise else f"OIDN {quality}"
+    write_record(
+        args.name or f"render_{args.preset}_{args.height}" + ("_raw" if args.no_denoise else ""), path=args.json,
+        parameters=vars(args), data=res,
+        what=f"A complete {args.height}x{2 * args.height} frame of a `{args.preset}` scene ({spp} spp, {depth} segments, "
+             f"roulette from {rr}, {oidn}, geometry passes, 5 files) as `render`/`build` run it, and its parts",
+        figures=figures)
 
 if __name__ == "__main__":
     main()

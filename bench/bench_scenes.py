@@ -1,8 +1,8 @@
 """Scene generator benchmark: variety over many seeds, generation speed, depth, geometric checks.
 
     .venv/bin/python bench/bench_scenes.py --seeds 100 [--preset apartment] [--depth K] [--check]
-        [--exposure K] [--baseline old.json] [--json out.json]
-    .venv/bin/python bench/bench_scenes.py --build panosuncg --depth 103 [--json out.json]
+        [--exposure K] [--baseline old.json] [--name NAME] [--json PATH]
+    .venv/bin/python bench/bench_scenes.py --build panosuncg --depth 103
 
 Prints a Markdown report (distributions of room counts, floor areas and areas per room
 type, furnishing objects per scene and per room, objects per category, triangles;
@@ -17,8 +17,8 @@ with ``--exposure K`` the 8-bit histograms of equirect renders (H = 64, 32 spp, 
 
 Depth is a cheap ray cast (trimesh + Embree, emitters included as Mitsuba sees them) of
 an equirect grid of ``2 D x D`` directions from every ``--frame-step``-th frame; the
-statistics are over those rays, unweighted like the pixels of a frame. ``--json`` writes
-one record: command, parameters, machine, commit, summary figures and the per-scene rows;
+statistics are over those rays, unweighted like the pixels of a frame. Writes a record
+(``bench/record.py``, in ``bench/results/``): command, parameters, machine, commit, summary figures and the per-scene rows;
 ``--baseline`` embeds the summary of an earlier record (e.g. the previous generator's).
 """
 
@@ -29,12 +29,12 @@ import collections
 import json
 import platform
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 from machine import machine_info  # bench/machine.py (scripts run from bench/ on sys.path)
+from record import write_record
 
 DEPTH_CAP = 10.0  # the benchmark's max_depth (SPEC 6), metres
 
@@ -100,7 +100,8 @@ def main() -> None:
     ap.add_argument("--check", action="store_true", help="also run reachability and intersection checks")
     ap.add_argument("--exposure", type=int, default=0, metavar="K", help="render rooms of the first K scenes")
     ap.add_argument("--baseline", default=None, help="a record of this benchmark to quote beside this one")
-    ap.add_argument("--json", default=None)
+    ap.add_argument("--name", default=None, help="record name (default scenes_PRESET or scenes_BUILD_build)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     t_import = time.perf_counter()
@@ -152,16 +153,34 @@ def main() -> None:
     summary = _report(args, rows, n, t_import)
     if args.exposure:
         _exposure(cfg, range(args.first, args.first + args.exposure))
-    if args.json:
-        record = {"benchmark": "bench_scenes", "command": " ".join([Path(sys.executable).name, *sys.argv]),
-                  "parameters": {k: v for k, v in vars(args).items() if k not in ("json", "baseline")},
-                  "machine": {**machine_info(), "loadavg_before": load_before}, "commit": commit,
-                  "python": platform.python_version(), "summary": summary,
-                  "baseline": json.loads(Path(args.baseline).read_text())["summary"] if args.baseline else None,
-                  "scenes": [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]}
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(record, indent=1, default=float) + "\n")
+    baseline = None
+    if args.baseline:
+        base = json.loads(Path(args.baseline).read_text())
+        baseline = base["data"]["summary"] if "data" in base else base["summary"]
+    name = args.name or (f"scenes_{args.build}_build" if args.build else f"scenes_{args.preset}")
+    machine = machine_info()
+    machine["loadavg_before"] = load_before
+    write_record(
+        name, path=args.json, commit=commit, machine=machine,
+        parameters={k: v for k, v in vars(args).items() if k not in ("json", "baseline", "name")},
+        what=f"Procedural homes of {args.preset}, seeds {args.first}-{args.first + n - 1}: rooms, floor area, objects, "
+             "triangles, generation time" + (", range depth along planned trajectories" if args.depth else ""),
+        figures=_figures(summary), data={"summary": summary, "baseline": baseline,
+                                         "scenes": [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]})
 
+
+def _figures(s: dict) -> dict:
+    """The record's headline figures from the summary."""
+    out = {"rooms_mean": (s["rooms"]["mean"], "rooms"), "floor_area_mean_m2": (s["floor_area_m2"]["mean"], "m²"),
+           "objects_per_room": (s["objects_per_room_pooled"], "objects"),
+           "triangles_mean": (s["triangles"]["mean"], "triangles"),
+           "generation_cpu_mean_s": (s["generation_cpu_s"]["mean"], "s"),
+           "generation_cpu_max_s": (s["generation_cpu_s"]["max"], "s"),
+           "generation_wall_mean_s": (s["generation_wall_s"]["mean"], "s")}
+    if s.get("depth"):
+        out |= {"depth_median_m": (s["depth"]["pooled_median_m"], "m"), "depth_p95_m": (s["depth"]["pooled_p95_m"], "m"),
+                "depth_max_m": (s["depth"]["pooled_max_m"], "m")}
+    return out
 
 def _report(args, rows: list[dict], n: int, t_import: float) -> dict:
     """Print the Markdown tables; return the summary figures for the JSON record."""

@@ -28,6 +28,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 from panosuncg.fileio import read_depth_exr, write_depth_exr, write_json
 from panosuncg.geometry import write_tum
@@ -110,6 +111,8 @@ def main() -> None:
     ap.add_argument("--trajectories", type=int, default=4)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--dir", default=tempfile.gettempdir())
+    ap.add_argument("--name", default=None, help="record name (default score_FRAMES)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     du = shutil.disk_usage(args.dir)
@@ -143,6 +146,13 @@ def main() -> None:
         if f != 4000:
             print(f"linear extrapolation to 4000 frames: naive {t_naive * 4000 / f:.1f} s, panosuncg {t_ours * 4000 / f:.1f} s")
         print("seven Table 1 metrics agree to 1e-4:", ", ".join(f"{k} {v:.4f}" for k, v in ref.items()))
+        write_record(
+            args.name or f"score_{f}", path=args.json, parameters=vars(args),
+            what=f"`panosuncg score` of {f} frames at {args.height}x{2 * args.height} (validation, 24 metrics, poses) "
+                 "against a naive per-image loop of the seven Table 1 metrics, on the same files",
+            figures={"score_s": (t_ours, "s"), "score_cpu_s": (c_ours, "s"), "naive_s": (t_naive, "s"),
+                     "naive_over_score": (t_naive / t_ours, "x")},
+            data={"loadavg_before_after": [load0, load1], "metrics": ref})
     finally:
         shutil.rmtree(root, ignore_errors=True)
 

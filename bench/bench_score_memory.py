@@ -11,7 +11,7 @@ comment-only ``poses.txt``; a 50 MB ``meta.json``; a ``meta.json`` nested 30000 
 
     PYTHONPATH=$PWD .venv/bin/python bench/bench_score_memory.py --height 256 --frames 4
 
-Writes ``bench/results/score_memory.json`` (command, parameters, machine, commit, figures).
+Writes a record (``bench/record.py``) in ``bench/results/``.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -28,6 +27,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
@@ -70,6 +70,8 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=256)
     ap.add_argument("--frames", type=int, default=4)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--name", default=None, help="record name (default score_memory)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
@@ -114,20 +116,12 @@ def main() -> None:
             print(name, figures[name])
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    record = {
-        "command": " ".join([Path(sys.executable).name, *sys.argv]),
-        "parameters": vars(args),
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
-                    "note": "shared 2-core VM (other engineers' jobs running)"},
-        "commit": commit,
-        "figures": figures,
-    }
-    out = ROOT / "bench" / "results" / "score_memory.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
-    print("wrote", out)
-
+    write_record(
+        args.name or "score_memory", path=args.json, parameters=vars(args), data={"cases": figures},
+        what=f"Peak resident memory of `panosuncg score` on a valid {args.height}x{2 * args.height} submission and on "
+             "hostile ones (each in its own process)",
+        figures={f"{k}_peak_mib": (v["peak_mib"], "MiB") for k, v in figures.items()}
+        | {"bound_above_baseline_mib": (figures["valid"]["bound_above_baseline_mib"], "MiB")})
 
 if __name__ == "__main__":
     main()

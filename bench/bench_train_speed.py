@@ -20,9 +20,7 @@ and the pinhole step alike; optionally ``--compile`` adds torch.compile'd varian
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -32,6 +30,7 @@ import torch.nn.functional as F
 
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import machine_info  # noqa: E402
+from record import write_record  # noqa: E402
 
 from panosuncg.geometry import pose_vec_to_matrix  # noqa: E402
 from panosuncg.models.losses import (  # noqa: E402
@@ -133,7 +132,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     ap.add_argument("--compile", action="store_true", help="also time torch.compile'd steps (slow to compile)")
     ap.add_argument("--preset", default="paper", help="build preset whose training split defines an epoch")
-    ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "train_speed.json")
+    ap.add_argument("--name", default=None, help="record name (default train_speed_CONFIG)")
+    ap.add_argument("--out", type=Path, default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -170,26 +170,26 @@ def main() -> None:
                       "s_per_epoch": s * epoch_snippets / cfg.batch_size, "first_step_s": compile_s[c], "rounds_s": wall[c]}
     ratio = {lay: rows[f"cube/{lay}"]["s_per_step"] / rows[f"pinhole/{lay}"]["s_per_step"] for lay in ("nchw", "channels_last")}
     cpu_ratio = {lay: rows[f"cube/{lay}"]["cpu_s_per_step"] / rows[f"pinhole/{lay}"]["cpu_s_per_step"] for lay in ("nchw", "channels_last")}
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = None
-    record = {
-        "command": " ".join(["bench/bench_train_speed.py", *sys.argv[1:]]),
-        "commit": commit,
-        "machine": {**machine_info(), "torch_threads": torch.get_num_threads(), "torch": torch.__version__},
-        "parameters": {"config": args.config, "height": cfg.height, "batch_size": cfg.batch_size, "width_mult": cfg.width_mult,
-                       "pose_width_mult": cfg.pose_width_mult, "levels": cfg.levels, "ssim": cfg.ssim, "rounds": args.rounds,
-                       "steps": args.steps, "cube_pixels": 6 * (cfg.height // 2) ** 2,
-                       "pinhole_size": [3 * cfg.height // 4, 2 * cfg.height], "epoch_snippets": epoch_snippets, "preset": args.preset},
-        "results": rows,
-        "cube_over_pinhole_wall": ratio,
-        "cube_over_pinhole_cpu": cpu_ratio,
-        "speedup_channels_last_cube_wall": rows["cube/nchw"]["s_per_step"] / rows["cube/channels_last"]["s_per_step"],
-        "speedup_channels_last_cube_cpu": rows["cube/nchw"]["cpu_s_per_step"] / rows["cube/channels_last"]["cpu_s_per_step"],
-    }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(record, indent=2) + "\n")
+    machine = {**machine_info(), "torch_threads": torch.get_num_threads()}
+    write_record(
+        args.name or f"train_speed_{args.config}", path=args.out, machine=machine,
+        parameters={"config": args.config, "height": cfg.height, "batch_size": cfg.batch_size, "width_mult": cfg.width_mult,
+                    "pose_width_mult": cfg.pose_width_mult, "levels": cfg.levels, "ssim": cfg.ssim, "rounds": args.rounds,
+                    "steps": args.steps, "threads": args.threads, "cube_pixels": 6 * (cfg.height // 2) ** 2,
+                    "pinhole_size": [3 * cfg.height // 4, 2 * cfg.height], "epoch_snippets": epoch_snippets,
+                    "preset": args.preset},
+        what=f"Training step time of the cubemap `{args.config}` model against an SfMLearner-style pinhole model on the "
+             f"same pixels ({cfg.height}x{2 * cfg.height}, batch {cfg.batch_size})",
+        figures={"cube_nchw_s_per_step": (rows["cube/nchw"]["s_per_step"], "s"),
+                 "pinhole_nchw_s_per_step": (rows["pinhole/nchw"]["s_per_step"], "s"),
+                 "cube_channels_last_s_per_step": (rows["cube/channels_last"]["s_per_step"], "s"),
+                 "cube_over_pinhole_wall": (ratio["channels_last"], "x"),
+                 "channels_last_speedup_cube": (rows["cube/nchw"]["s_per_step"] / rows["cube/channels_last"]["s_per_step"],
+                                                "x")},
+        data={"results": rows, "cube_over_pinhole_wall": ratio, "cube_over_pinhole_cpu": cpu_ratio,
+              "speedup_channels_last_cube_wall": rows["cube/nchw"]["s_per_step"] / rows["cube/channels_last"]["s_per_step"],
+              "speedup_channels_last_cube_cpu": rows["cube/nchw"]["cpu_s_per_step"]
+              / rows["cube/channels_last"]["cpu_s_per_step"]})
     for name, r in rows.items():
         print(f"{name:28s} {r['steps_per_s']:6.2f} steps/s  {r['cpu_s_per_step']:.3f} CPU-s/step  {r['s_per_epoch'] / 60:6.1f} min/epoch")
     print("cube / pinhole (wall):", {k: round(v, 2) for k, v in ratio.items()}, " (CPU):", {k: round(v, 2) for k, v in cpu_ratio.items()})

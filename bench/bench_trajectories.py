@@ -16,6 +16,7 @@ import math
 import time
 
 import numpy as np
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 from panosuncg.trajectories import Planner, TrajectoryConfig
 from panosuncg.trajectories.planner import turn_angles
@@ -39,8 +40,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--count", type=int, default=5)
+    ap.add_argument("--name", default=None, help="record name (default trajectories)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
-    cfg = TrajectoryConfig()
+    cfg, rows = TrajectoryConfig(), []
     print(f"| scene | seeds | tris | plan {args.count}: wall median / max | CPU median | short | door | "
           "min clearance | max yaw rate | max bend |")
     print("|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|")
@@ -59,8 +62,23 @@ def main() -> None:
                 yaw = max(yaw, float(np.abs(np.diff(np.unwrap(np.arctan2(fwd[:, 1], fwd[:, 0])))).max() * cfg.fps))
                 bend = max(bend, float(turn_angles(tr.positions).max()))
         n = len(meshes) * args.count
+        rows.append({"scene": name, "seeds": len(meshes), "triangles": len(meshes[0].faces),
+                     "wall_median_s": float(np.median(times)), "wall_max_s": max(times), "cpu_median_s": float(np.median(cpu)),
+                     "short": short, "door": door, "trajectories": n, "min_clearance_m": clr,
+                     "max_yaw_rate_deg_s": math.degrees(yaw), "max_bend_deg": math.degrees(bend)})
         print(f"| {name} | {len(meshes)} | {len(meshes[0].faces)} | {np.median(times):.2f} s / {max(times):.2f} s "
               f"| {np.median(cpu):.2f} s | {short}/{n} | {door}/{n} | {clr:.3f} m | {math.degrees(yaw):.1f} deg/s | {math.degrees(bend):.1f} deg |")
+
+
+    slug = {r["scene"]: r["scene"].split(" ")[0].split("(")[0] for r in rows}
+    write_record(
+        args.name or "trajectories", path=args.json, parameters=vars(args),
+        what=f"Planning {args.count} trajectories per scene with the default TrajectoryConfig, exact mesh checks "
+             "included: wall and CPU time, clearance, yaw rate, bends",
+        figures={f"{slug[r['scene']]}_plan_wall_median_s": (r["wall_median_s"], "s") for r in rows}
+        | {f"{slug[r['scene']]}_plan_cpu_median_s": (r["cpu_median_s"], "s") for r in rows}
+        | {f"{slug[r['scene']]}_min_clearance_m": (r["min_clearance_m"], "m") for r in rows},
+        data={"rows": rows})
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ import tomllib
 from pathlib import Path
 
 import torch
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 from panosuncg.models.options import VARIANTS, load_config
 from panosuncg.models.predict import predict_dataset
@@ -61,6 +62,8 @@ def main() -> None:
     ap.add_argument("--split", default="test")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--name", default=None, help="record name (default variants_SPLIT)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -81,6 +84,13 @@ def main() -> None:
         report.to_json(run / f"score_{args.split}.json")
         reports.append(report)
     print(leaderboard_markdown(reports, metric="abs_rel"))
+    write_record(
+        args.name or f"variants_{args.split}", path=args.json, parameters=vars(args),
+        what=f"Depth and pose metrics on the {args.split} split of each training variant at {args.max_steps} steps "
+             "(and the constant-depth reference)",
+        figures={f"{re.sub(r'[^a-z0-9]+', '_', rep.method.lower())}_{m}": (rep.metric(m), "")
+                 for rep in reports for m in ("abs_rel", "rpe_t") if rep.metric(m) is not None},
+        data={"reports": {rep.method: rep.metrics for rep in reports}})
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 
 def main() -> None:
@@ -26,6 +27,8 @@ def main() -> None:
     ap.add_argument("--preset", default="studio")
     ap.add_argument("--height", type=int, default=512)
     ap.add_argument("--reps", type=int, default=20)
+    ap.add_argument("--name", default=None, help="record name (default write_HEIGHT)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
 
     from PIL import Image
@@ -67,6 +70,11 @@ def main() -> None:
                  "bytes": (out / jobs[key][0]).stat().st_size if jobs[key][0] else None}
            for key, v in times.items()}
     print(json.dumps({"height": args.height, "reps": args.reps, "writers": res}, indent=2))
+    write_record(
+        args.name or f"write_{args.height}", path=args.json, parameters=vars(args), data={"writers": res},
+        what=f"Milliseconds to encode each file of one denoised {args.height}x{2 * args.height} frame (median of "
+             f"{args.reps}), against Pillow and numpy",
+        figures={f"{k}_ms": (v["median_ms"], "ms") for k, v in res.items()})
 
 
 if __name__ == "__main__":

@@ -72,7 +72,7 @@ CELL = 0.05               # room raster, metres
 # diffuse room B = pi L A_panel / (A_surfaces (1 - rho)), is that of a well exposed room.
 TARGET_REFLECTED = 0.8
 PANEL = 0.6
-MAX_TRIANGLES = 5_000_000  # 1M took 0.7 GB and 6 s of CPU (bench/results/import_1m.json)
+MAX_TRIANGLES = 5_000_000  # 1M took 0.7 GB and 6 s of CPU (bench/results/import_1m.amd-epyc-2c-avx2.json)
 SKY_RADIANCE = (0.9, 1.0, 1.15)
 
 
