@@ -374,7 +374,7 @@ def test_report_formats_and_leaderboard(gt_root, tmp_path):
     assert d["options"] == {"align": "median", "min_depth": 1e-3, "max_depth": 10.0, "seam_cols": 8, "pose_scale": "lsq"}
     assert back.metric("abs_rel") == d["depth"]["metrics"]["abs_rel"]
     md = (tmp_path / "bad.md").read_text()
-    assert "| Method | Abs Rel | Sq Rel | RMSE | RMSE log | δ < 1.25 | δ < 1.25² | δ < 1.25³ |" in md
+    assert "| Method | AbsRel | SqRel | RMSE | RMSElog | δ<1.25 | δ<1.25² | δ<1.25³ |" in md
     assert "| Method | RPE-R (deg) | RPE-T (m) |" in md
     rows = list(csv.DictReader(io.StringIO((tmp_path / "bad.csv").read_text())))
     assert [r["scope"] for r in rows].count("trajectory") == 4

@@ -38,14 +38,14 @@ POSE_NAMES = ("rpe_t", "rpe_t_rmse", "rpe_t_median", "rpe_r", "rpe_r_rmse", "rpe
 """Pose metric names: RPE means over pairs (m, deg), their RMSE and median; ``ate`` is the ATE RMSE (m)."""
 
 TABLE1_COLUMNS = (
-    ("abs_rel", "Abs Rel"), ("sq_rel", "Sq Rel"), ("rmse", "RMSE"), ("rmse_log", "RMSE log"),
-    ("delta1", "δ < 1.25"), ("delta2", "δ < 1.25²"), ("delta3", "δ < 1.25³"),
+    ("abs_rel", "AbsRel"), ("sq_rel", "SqRel"), ("rmse", "RMSE"), ("rmse_log", "RMSElog"),
+    ("delta1", "δ<1.25"), ("delta2", "δ<1.25²"), ("delta3", "δ<1.25³"),
 )
 TABLE2_COLUMNS = (("rpe_r", "RPE-R (deg)"), ("rpe_t", "RPE-T (m)"))
 EXTRA_COLUMNS = (
-    ("log10", "log10"), ("silog", "SILog"), ("delta_1.05", "δ < 1.05"), ("delta_1.10", "δ < 1.10"),
-    ("seam_abs_rel", "Seam Abs Rel"), ("abs_rel_wcos", "Abs Rel (cos)"), ("rmse_wcos", "RMSE (cos)"),
-    ("delta1_wcos", "δ < 1.25 (cos)"),
+    ("log10", "log10"), ("silog", "SILog"), ("delta_1.05", "δ<1.05"), ("delta_1.10", "δ<1.10"),
+    ("seam_abs_rel", "Seam AbsRel"), ("abs_rel_wcos", "AbsRel (cos)"), ("rmse_wcos", "RMSE (cos)"),
+    ("delta1_wcos", "δ<1.25 (cos)"),
 )
 POSE_EXTRA_COLUMNS = (
     ("rpe_r_rmse", "RPE-R RMSE"), ("rpe_r_median", "RPE-R median"), ("rpe_t_rmse", "RPE-T RMSE"),
