@@ -149,9 +149,9 @@ def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
     """Write uint8 [H, W] / [H, W, 3] or uint16 [H, W] as PNG, atomically.
 
     Encoded by libpng (imagecodecs) at zlib level 1 with one fixed row filter and zlib's
-    run-length strategy: Pillow, which tries all five filters on every row, took ~2x as
-    long for a 512x1024 RGB frame at a slightly larger size (bench/bench_write.py;
-    bench/RESULTS.md, "Writing the files").
+    run-length strategy: Pillow, which tries all five filters on every row, is slower at a
+    slightly larger size (``bench/bench_write.py``; ``docs/design/rendering.md``, "Writing
+    the files").
     """
     import imagecodecs
 

@@ -43,9 +43,8 @@ _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
 # Where in each pixel ((x, y) in [0, 1)^2, x right, y down) the denoiser's first-hit
 # albedo/normal guides are traced, whatever the RGB spp: three fixed rays, one per row and
 # column of a 3x3 grid (3-rooks). Anti-aliased guides keep textures sharp under a 1-spp
-# colour image, and fixed positions make them noise-free: these 3 rays give less error after
-# denoising than the 4 jittered rays used before, in 60 % of the time (bench/RESULTS.md,
-# "Guide rays"; 2 fixed rays were faster still but up to 2 % worse at low resolutions).
+# colour image, and fixed positions make them noise-free. Why three and where:
+# docs/design/rendering.md, "Guide rays".
 GUIDE_OFFSETS = ((1 / 6, 1 / 2), (1 / 2, 5 / 6), (5 / 6, 1 / 6))
 
 
@@ -54,9 +53,8 @@ class RenderSettings:
     """How frames are rendered.
 
     The default quality (1 spp, ``max_depth`` 8, Russian roulette from the first bounce,
-    OIDN "fast" on guides from ``GUIDE_OFFSETS``) was chosen by measurement: against a converged render it
-    has half the 8-bit error of 4 spp at ``max_depth`` 4 in less than half the time
-    (bench/RESULTS.md, "Choosing the default quality").
+    OIDN "fast" on guides from ``GUIDE_OFFSETS``) was chosen by measuring the error against a
+    converged render: ``docs/design/rendering.md``, "Default quality".
 
     Attributes:
         height: equirect height H (width 2H); cube faces are ``H // 2`` square.
@@ -504,7 +502,7 @@ class FrameRenderer:
 
     def srgb8(self, linear: np.ndarray) -> np.ndarray:
         """Linear float32 [..., 3] -> 8-bit sRGB, the curve of :func:`panosuncg.fileio.linear_to_srgb8`
-        run by Dr.Jit on all cores (3 ms for 512x1024 against 17-30 ms in numpy, bench/bench_write.py)."""
+        run by Dr.Jit on all cores (faster than numpy: ``bench/bench_write.py``)."""
         return _host(self._srgb8_fn(self.mi.TensorXf(_aligned(linear))), np.uint8)
 
     def render(self, T_wc: np.ndarray, seed: int) -> dict[str, np.ndarray]:

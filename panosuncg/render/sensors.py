@@ -8,7 +8,7 @@ the sensor's camera-to-world transform unchanged (:func:`sensor_to_world`).
 The film position sample ``p`` in [0, 1)^2 maps to a direction by the SPEC formulas
 with pixel (u, v) covering ``[u/W, (u+1)/W)``: the film's jittered samples give
 sub-pixel jitter for RGB, and ``p = (u + 0.5)/W`` gives exactly the pixel-centre ray
-(used by the geometry passes, :mod:`panosuncg.render.passes`). The cubemap film is
+(used by the geometry passes, :meth:`panosuncg.render.renderer.FrameRenderer.geometry`). The cubemap film is
 ``6w x w``: faces side by side in the paper's order (back, down, front, left, right, up).
 
 The pose lives in an opaque Dr.Jit variable (:meth:`PanoSensor.set_pose`), so moving

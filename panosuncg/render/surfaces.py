@@ -7,8 +7,8 @@ packet whose rays hit k different shapes runs the call k times under masks. pano
 scenes are flat triangle meshes (no vertex normals), so the same record can be filled from
 one table of every triangle of the scene, gathered by (shape, primitive): no virtual call.
 :func:`intersect` does that with Mitsuba's own formulas, operation for operation, so the
-record is the same to the last bit (tested); measured on the apartment scene it makes the
-path tracer 12 % faster at 1 spp and 21 % at 16 spp (bench/RESULTS.md).
+record is the same to the last bit (tested). Why, and what it gains:
+``docs/design/rendering.md``, "Surface table".
 
 Positions are world metres; all arrays of :func:`surface_table` are numpy, those of
 :func:`to_device` Dr.Jit arrays of the active variant.

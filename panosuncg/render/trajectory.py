@@ -87,8 +87,8 @@ def render_frames(
     Three stages overlap, one thread each: this thread runs a frame's Dr.Jit kernels
     (:meth:`FrameRenderer.trace`) while the previous frame is denoised (OIDN) and the one
     before it is encoded, written and hashed. Interleaving OIDN with path tracing keeps both
-    cores busy through each one's serial stretches (7-11 % less time per frame than
-    denoising in turn, bench/RESULTS.md). At most three frames are in flight, so memory stays
+    cores busy through each one's serial stretches (``docs/design/rendering.md``, "Denoising
+    on its own thread"). At most three frames are in flight, so memory stays
     bounded. If a frame fails, the frames traced before it are still finished and written.
 
     Args:
