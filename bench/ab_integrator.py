@@ -1,4 +1,4 @@
-"""A/B of this tree's path tracer against another tree's, in one process (bench/RESULTS.md).
+"""A/B of this tree's path tracer against another tree's, in one process.
 
 This VM's speed drifts by 10-20 % within an hour, so two versions are compared by
 rendering the same scene and pose alternately: this tree's ``FrameRenderer`` scene and

@@ -4,8 +4,8 @@ Renders the same poses of a generated scene with the integrator's light-triangle
 (``emitter_triangles``, the default) and with the same light grid but Mitsuba's
 ``emitter.sample_direction`` (``triangles=None``), alternating the two ``--rounds`` times,
 and reports seconds per frame (median of the frames after the first of each round, which
-traces and compiles) and the image mean (the two must agree: same samples). Results go to
-bench/RESULTS.md. Never a test: it times things.
+traces and compiles) and the image mean (the two must agree: same samples). Writes a record
+(bench/record.py) in bench/results/. Never a test: it times things.
 
 Usage::
 

@@ -4,8 +4,8 @@ For a generated scene and a few poses of a planned trajectory, renders each pose
 ``light_sampling = "uniform"`` (Mitsuba's ``path``) and ``"grid"`` (``panosuncg_path``) at
 several sample counts, with and without OIDN, and reports the error against a
 high-sample reference (mean absolute error and RMSE of 8-bit sRGB), the image mean
-(the grid must not change it) and the RGB seconds per frame. Results go to
-bench/RESULTS.md. Never a test: it times things.
+(the grid must not change it) and the RGB seconds per frame. Writes a record
+(bench/record.py) in bench/results/. Never a test: it times things.
 
 Usage::
 

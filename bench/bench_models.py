@@ -7,7 +7,8 @@ equirect (Phi^-1). The EQUI pipeline runs the same DispNet on the equirect image
     .venv/bin/python bench/bench_models.py                       # CPU, paper-size DispNet
     .venv/bin/python bench/bench_models.py --device cuda --heights 128 256 512 1024
 
-Writes bench/models_speed_<device>.png and prints a Markdown table for bench/RESULTS.md.
+Writes bench/models_speed_<device>.png and prints a Markdown table; writes a record
+(bench/record.py) in bench/results/.
 """
 
 from __future__ import annotations

@@ -183,6 +183,8 @@ def main() -> None:
         figures={"cube_nchw_s_per_step": (rows["cube/nchw"]["s_per_step"], "s"),
                  "pinhole_nchw_s_per_step": (rows["pinhole/nchw"]["s_per_step"], "s"),
                  "cube_channels_last_s_per_step": (rows["cube/channels_last"]["s_per_step"], "s"),
+                 **{f"{k.replace('/', '_')}_cpu_s_per_step": (rows[k]["cpu_s_per_step"], "s")
+                    for k in ("cube/nchw", "cube/channels_last", "pinhole/nchw")},
                  "cube_over_pinhole_wall": (ratio["channels_last"], "x"),
                  "channels_last_speedup_cube": (rows["cube/nchw"]["s_per_step"] / rows["cube/channels_last"]["s_per_step"],
                                                 "x")},

@@ -2,7 +2,8 @@
 
 For each variant: train (resumable; same data, budget and seed for all), predict the
 test split, score it with the benchmark harness; plus the trivial reference (constant
-depth, median-scaled, zero motion). Prints a Markdown leaderboard for bench/RESULTS.md.
+depth, median-scaled, zero motion). Prints a Markdown leaderboard and
+writes a record (bench/record.py) in bench/results/.
 
     .venv/bin/python bench/bench_variants.py --dataset /work/data/small --out runs/table \\
         --max-steps 1500 --set height=64 --set levels=4 --set width_mult=0.25

@@ -1,4 +1,4 @@
-"""Time the encoders of one frame's five files (results go to bench/RESULTS.md).
+"""Time the encoders of one frame's five files (a record in bench/results/).
 
 Renders one frame of a generated scene at the default quality, then writes each file
 ``--reps`` times, the writers alternating so that this VM's drift hits them alike, and

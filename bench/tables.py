@@ -10,12 +10,14 @@ exit 1; ``tests/test_bench_records.py`` runs it). As ``experiments/tables.py`` d
 paper's tables, it reads records and never measures.
 
 A table is either ``rows`` of ``(record, figure, label, target)`` (all records of one
-machine), or ``columns`` of ``(header, record)`` with ``rows`` of ``(figure, label)``.
+machine), or ``columns`` of ``(header, record)`` with ``rows`` of ``(figure, label)``; the
+records it comes from are linked below it.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
@@ -39,7 +41,8 @@ TABLES: dict[str, dict] = {
         (f"scenes_apartment.{EPYC}", "generation_cpu_max_s", "the same, slowest of 100 homes", "< 2 s"),
         (f"import_1m.{EPYC}", "wall_s", "`scene import` of a 1M-triangle scan, wall time", "< 10 s"),
         (f"import_1m.{EPYC}", "peak_rss_mib", "the same, peak memory", "< 2048 MiB"),
-        (f"train_speed_full.{EPYC}", "cube_channels_last_s_per_step", "one training step of `full` (64x128, batch 4)", ""),
+        (f"train_speed_full.{EPYC}", "cube_channels_last_cpu_s_per_step",
+         "one training step of `full` (64x128, batch 4, one thread), CPU time", ""),
     ]},
     "render-frame": {"rows": [
         (f"render_apartment_512.{ZEN3}", "pipelined_frame_s", "complete frame as `render`/`build` run it", "< 1 s"),
@@ -89,10 +92,10 @@ TABLES: dict[str, dict] = {
         ("score_memory.unknown-not-recorded-2c", "bound_above_baseline_mib", "stated bound above the import baseline", ""),
     ]},
     "train-speed": {"rows": [
-        (f"train_speed_full.{EPYC}", "cube_nchw_s_per_step", "cubemap `full`, NCHW", ""),
-        (f"train_speed_full.{EPYC}", "cube_channels_last_s_per_step", "cubemap `full`, channels-last (the default)", ""),
-        (f"train_speed_full.{EPYC}", "pinhole_nchw_s_per_step", "SfMLearner-style pinhole, same pixels, NCHW", ""),
-        (f"train_speed_full.{EPYC}", "cube_over_pinhole_wall", "cubemap / pinhole, channels-last", ""),
+        (f"train_speed_full.{EPYC}", "cube_nchw_cpu_s_per_step", "cubemap `full`, NCHW, CPU time", ""),
+        (f"train_speed_full.{EPYC}", "cube_channels_last_cpu_s_per_step", "cubemap `full`, channels-last (the default), CPU time", ""),
+        (f"train_speed_full.{EPYC}", "pinhole_nchw_cpu_s_per_step", "SfMLearner-style pinhole, same pixels, NCHW, CPU time", ""),
+        (f"train_speed_full.{EPYC}", "cube_channels_last_s_per_step", "cubemap `full`, channels-last, wall time (load ~11)", ""),
     ]},
 }
 
@@ -100,19 +103,21 @@ FILES = (ROOT / "README.md", ROOT / "bench" / "RESULTS.md")
 MARK = re.compile(r"(<!-- bench:table:([a-z0-9-]+):begin -->\n)(.*?)(<!-- bench:table:\2:end -->)", re.S)
 
 
+COUNTS = ("", "frames", "rooms", "objects", "triangles")
+"""Units not printed: the row's label says what is counted."""
+
+
 def fmt(value: float, unit: str) -> str:
     """One number with its unit: 3 significant digits, thousands separated, ``x`` for ratios."""
     if unit == "x":
         return f"{value:.1f}x"
-    if abs(value) >= 1000:
+    if abs(value) >= 100 or float(value).is_integer():
         text = f"{value:,.0f}"
-    elif abs(value) >= 100:
-        text = f"{value:.0f}"
-    elif value == 0 or abs(value) >= 0.001:
-        text = f"{value:.3g}"
+    elif abs(value) >= 0.001:
+        text = f"{value:#.3g}"
     else:
         text = f"{value:.1e}"
-    return text if not unit or unit == "frames" else f"{text} {unit}"
+    return text if unit in COUNTS else f"{text} {unit}"
 
 
 def _machine_line(recs: list[Record]) -> str:
@@ -127,8 +132,7 @@ def _machine_line(recs: list[Record]) -> str:
 
 
 def _link(key: str, base: Path) -> str:
-    path = (RESULTS / f"{key}.json").relative_to(ROOT)
-    rel = Path(*([".."] * len(base.relative_to(ROOT).parts)), path) if base != ROOT else path
+    rel = Path(os.path.relpath(RESULTS / f"{key}.json", base))
     return f"[{key.split('.')[0]}]({rel.as_posix()})"
 
 
@@ -153,9 +157,11 @@ def render_table(name: str, recs: dict[str, Record], base: Path = ROOT) -> str:
         lines += [f"| {label} | " + " | ".join(value(r, fig) for _, _, r in cols) + " |" for fig, label in spec["rows"]]
         lines += ["", "Records: " + ", ".join(_link(k, base) for _, k, _ in cols) + "."]
     else:
-        rows = [(get(k), k, fig, label, target) for k, fig, label, target in spec["rows"]]
-        lines = [_machine_line([r for r, *_ in rows]), "", "| what | measured | target | record |", "|:--|--:|:--|:--|"]
-        lines += [f"| {label} | {value(r, fig)} | {target} | {_link(k, base)} |" for r, k, fig, label, target in rows]
+        rows = [(get(k), fig, label, target) for k, fig, label, target in spec["rows"]]
+        lines = [_machine_line([r for r, *_ in rows]), "", "| what | measured | target |", "|:--|--:|:--|"]
+        lines += [f"| {label} | {value(r, fig)} | {target or '-'} |" for r, fig, label, target in rows]
+        keys = list(dict.fromkeys(k for k, *_ in spec["rows"]))
+        lines += ["", "Records: " + ", ".join(_link(k, base) for k in keys) + "."]
     return "\n".join(lines) + "\n"
 
 

@@ -78,5 +78,5 @@ def test_a_changed_record_changes_the_table():
     fig = tables.TABLES["readme-render"]["rows"][0][1]
     recs[f"{key}.json"].figures[fig].value += 1.0
     assert tables.render_table("readme-render", recs) != before
-    assert tables.fmt(0.856, "s") == "0.856 s" and tables.fmt(30604.1, "triangles") == "30,604 triangles"
-    assert tables.fmt(6.54, "x") == "6.5x"
+    assert tables.fmt(0.856, "s") == "0.856 s" and tables.fmt(30604.1, "triangles") == "30,604"
+    assert tables.fmt(6.54, "x") == "6.5x" and tables.fmt(0.1, "s") == "0.100 s" and tables.fmt(0, "frames") == "0"
