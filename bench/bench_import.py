@@ -111,7 +111,7 @@ def main() -> None:
             print(f"plan: {plan['wall_s']} s, peak (of all children so far) {plan['peak_rss_mib']} MiB")
             data["plan"] = plan
     name = args.name or ("import_1m" if args.mesh is None and n == 1_000_002 else
-                         f"import_{args.mesh.stem if args.mesh else n}".lower().replace("-", "_"))
+                         f"import_{args.mesh.stem if args.mesh else n}")
     write_record(name, path=args.json, parameters=parameters, data=data,
                  what=f"`panosuncg scene import` of {'a made scan' if args.mesh is None else args.mesh.name} "
                       f"({parameters['file_mib']} MiB): wall time, CPU time and peak memory",

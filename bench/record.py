@@ -15,13 +15,14 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any, Literal
 
 from machine import machine_info, machine_slug
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
@@ -86,6 +87,11 @@ def record_path(name: str, machine: dict, out_dir: Path = RESULTS) -> Path:
     return out_dir / f"{name}.{machine_slug(machine)}.json"
 
 
+def slug(text: str) -> str:
+    """``text`` as a record name: lower case, runs of other characters as one ``_``."""
+    return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_")
+
+
 def _default(o: Any) -> Any:
     try:
         return float(o)  # numpy scalars
@@ -111,17 +117,22 @@ def write_record(name: str, *, what: str, parameters: dict, figures: dict[str, A
     """Validate and write one record (to ``path``, default ``record_path(name, machine)``); return its path.
 
     ``figures`` maps a name to ``(value, unit)`` or ``{"value": ..., "unit": ...}``; ``commit``
-    defaults to this checkout's (pass the measured tree's for A/B runs). The file appears under
-    its final name only complete (written beside it, then renamed)."""
-    machine = machine or machine_info()
-    rec = Record.model_validate({
-        "schema": SCHEMA, "benchmark": Path(sys.argv[0]).stem or name, "name": name, "what": what,
-        "command": " ".join(["python", *[_rel(a) for a in sys.argv]]), "parameters": plain(parameters),
-        "machine": machine, "commit": commit or git_commit(),
-        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "figures": {k: _figure(v) for k, v in figures.items()}, "data": plain(data or {}), "notes": notes})
+    defaults to this checkout's (pass the measured tree's for A/B runs); ``name`` is reduced to
+    ``slug(name)``. The file appears under its final name only complete (written beside it,
+    then renamed); a record that fails the schema is kept as ``<path>.invalid`` and raises."""
+    machine, name = plain(machine or machine_info()), slug(name)
+    raw = {"schema": SCHEMA, "benchmark": slug(Path(sys.argv[0]).stem) or name, "name": name, "what": what,
+           "command": " ".join(["python", *[_rel(a) for a in sys.argv]]), "parameters": plain(parameters),
+           "machine": machine, "commit": commit or git_commit(),
+           "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+           "figures": {k: _figure(v) for k, v in figures.items()}, "data": plain(data or {}), "notes": notes}
     out = Path(path) if path else record_path(name, machine)
     out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        rec = Record.model_validate(raw)
+    except ValidationError:  # keep the measurement (under a name no reader takes for a record), then fail
+        out.with_name(out.name + ".invalid").write_text(json.dumps(raw, indent=1, default=str) + "\n", encoding="utf-8")
+        raise
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(json.dumps(rec.model_dump(by_alias=True), indent=1) + "\n", encoding="utf-8")
     tmp.replace(out)

@@ -125,10 +125,10 @@ def _machine_line(recs: list[Record]) -> str:
     if len(machines) != 1:
         raise SystemExit(f"a table mixes machines: {sorted(machines, key=str)}")
     cpu, cores, simd = machines.pop()
-    notes = {r.notes for r in recs}
-    shared = any("shared" in n for n in notes)
+    shared = sum("shared" in r.notes for r in {r.name: r for r in recs}.values())
     return (f"Machine: {cpu}, {cores} cores" + (f", {simd.upper().replace('_', '.')}" if simd else "")
-            + ("; shared with other jobs while measured" if shared else "") + ".")
+            + ("" if not shared else "; shared with other jobs while measured" if shared == len({r.name for r in recs})
+               else "; some records measured while it was shared with other jobs (their notes say which)") + ".")
 
 
 def _link(key: str, base: Path) -> str:

@@ -54,7 +54,8 @@ def test_write_record_validates_and_names_the_file(tmp_path, monkeypatch):
     assert record.record_path("x_test", rec.machine.model_dump(), tmp_path).name.startswith("x_test.")
     with pytest.raises(ValidationError):
         record.write_record("x_test", what="no figures at all", parameters={}, figures={}, path=tmp_path / "bad.json")
-    assert not (tmp_path / "bad.json").exists()
+    assert not (tmp_path / "bad.json").exists() and (tmp_path / "bad.json.invalid").is_file()
+    assert record.slug("Scan v2 (1M).ply") == "scan_v2_1m_ply"
 
 
 def test_a_malformed_record_is_an_error_naming_its_file(tmp_path):
