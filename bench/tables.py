@@ -111,7 +111,7 @@ def fmt(value: float, unit: str) -> str:
     """One number with its unit: 3 significant digits, thousands separated, ``x`` for ratios."""
     if unit == "x":
         return f"{value:.1f}x"
-    if abs(value) >= 100 or float(value).is_integer():
+    if abs(value) >= 100 or (unit in COUNTS and float(value).is_integer()):
         text = f"{value:,.0f}"
     elif abs(value) >= 0.001:
         text = f"{value:#.3g}"

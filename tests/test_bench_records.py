@@ -81,3 +81,4 @@ def test_a_changed_record_changes_the_table():
     assert tables.render_table("readme-render", recs) != before
     assert tables.fmt(0.856, "s") == "0.856 s" and tables.fmt(30604.1, "triangles") == "30,604"
     assert tables.fmt(6.54, "x") == "6.5x" and tables.fmt(0.1, "s") == "0.100 s" and tables.fmt(0, "frames") == "0"
+    assert tables.fmt(14.0, "s") == "14.0 s"
