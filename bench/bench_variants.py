@@ -2,7 +2,8 @@
 
 For each variant: train (resumable; same data, budget and seed for all), predict the
 test split, score it with the benchmark harness; plus the trivial reference (constant
-depth, median-scaled, zero motion). Prints a Markdown leaderboard for bench/RESULTS.md.
+depth, median-scaled, zero motion). Prints a Markdown leaderboard and
+writes a record (bench/record.py) in bench/results/.
 
     .venv/bin/python bench/bench_variants.py --dataset /work/data/small --out runs/table \\
         --max-steps 1500 --set height=64 --set levels=4 --set width_mult=0.25
@@ -19,6 +20,7 @@ import tomllib
 from pathlib import Path
 
 import torch
+from record import write_record  # bench/record.py (scripts run from bench/ on sys.path)
 
 from panosuncg.models.options import VARIANTS, load_config
 from panosuncg.models.predict import predict_dataset
@@ -61,6 +63,8 @@ def main() -> None:
     ap.add_argument("--split", default="test")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--name", default=None, help="record name (default variants_SPLIT)")
+    ap.add_argument("--json", default=None, help="record path (default bench/results/NAME.MACHINE.json)")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -81,6 +85,13 @@ def main() -> None:
         report.to_json(run / f"score_{args.split}.json")
         reports.append(report)
     print(leaderboard_markdown(reports, metric="abs_rel"))
+    write_record(
+        args.name or f"variants_{args.split}", path=args.json, parameters=vars(args),
+        what=f"Depth and pose metrics on the {args.split} split of each training variant at {args.max_steps} steps "
+             "(and the constant-depth reference)",
+        figures={f"{re.sub(r'[^a-z0-9]+', '_', rep.method.lower())}_{m}": (rep.metric(m), "")
+                 for rep in reports for m in ("abs_rel", "rpe_t") if rep.metric(m) is not None},
+        data={"reports": {rep.method: rep.metrics for rep in reports}})
 
 
 if __name__ == "__main__":
