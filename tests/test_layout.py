@@ -12,7 +12,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "panosuncg"
 # Parts in pipeline order: a part may import only parts before it (and itself).
 ORDER = ("scenes", "trajectories", "render", "dataset", "models", "scoring", "cli")
-SHARED = {"", "errors", "fileio", "geometry", "presets"}  # low level: no panosuncg part below
+SHARED = {"", "config", "errors", "fileio", "geometry", "presets"}  # low level: no panosuncg part below
 PART_OF = {"_mitsuba": "render", "preview": "cli", "demo": "cli", "__main__": "cli"}
 # Known back edges, left for the branches that own these files (issue 25, items 3 and 4):
 # scenes' Mitsuba export samples area lights with rendering's texture code, and it and the

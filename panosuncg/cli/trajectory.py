@@ -10,31 +10,19 @@ from panosuncg.errors import PanosuncgError
 
 
 def _load_config(path: str | None, overrides: dict):
-    from pydantic import ValidationError
-
-    from panosuncg.fileio import read_json
+    """TrajectoryConfig from a TOML or JSON file (its fields, optionally under ``[trajectory]``;
+    ``extends`` a path) and the command line's options (None: not given)."""
+    from panosuncg.config import read, validate
     from panosuncg.trajectories import TrajectoryConfig
 
-    data: dict = {}
+    data, origins, source = {}, {}, None
     if path:
-        p = Path(path)
-        if p.suffix.lower() == ".toml":
-            import tomllib
-
-            try:
-                data = tomllib.loads(p.read_text(encoding="utf-8"))
-            except (OSError, tomllib.TOMLDecodeError) as exc:
-                raise PanosuncgError(f"unreadable TOML ({exc})", p) from None
-        else:
-            data = read_json(p)
-        data = data.get("trajectory", data)
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return TrajectoryConfig.model_validate(data)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        where = ".".join(str(x) for x in err["loc"]) or "config"
-        raise PanosuncgError(f"trajectory config: {where}: {err['msg']}", path) from None
+        data, origins, source, _ = read(Path(path), None)
+        if isinstance(data.get("trajectory"), dict):
+            data = data["trajectory"]
+            origins = {k[1:]: s for k, s in origins.items() if k[0] == "trajectory" and k[1:]}
+    data = {**data, **{k: v for k, v in overrides.items() if v is not None}}
+    return validate(TrajectoryConfig, data, source, origins=origins)
 
 
 @click.group("trajectory")

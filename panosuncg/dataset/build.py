@@ -112,7 +112,7 @@ def task_scene(out: str, scene_id: str, seed: int, config: dict) -> dict:
         cfg = BuildConfig.model_validate(config)
         staged = _stage(out_p, scene_id)
         if cfg.scenes.files:
-            _user_scene(Path(cfg.scenes.files[seed - cfg.scenes.seed]), cfg.scenes.import_params, staged)
+            _user_scene(Path(cfg.scenes.files[seed - cfg.scenes.seed]), cfg.scenes.import_params.model_dump(), staged)
         else:
             save_scene(generate_scene(seed, cfg.scene_config()), staged)
         _publish(staged, final)
@@ -177,7 +177,7 @@ def task_frames(out: str, scene_id: str, traj_id: str, start: int, stop: int, ba
     cfg = BuildConfig.model_validate(config)
     traj_dir = out_p / scene_id / traj_id
     poses = load_trajectory(traj_dir).T_wc
-    renderer = get_renderer(out_p / "scenes" / scene_id, cfg.render.settings(), threads=threads)
+    renderer = get_renderer(out_p / "scenes" / scene_id, cfg.render, threads=threads)
     t0 = time.perf_counter()
     hashes = render_frames(renderer, poses, traj_dir, range(start, stop), base_seed, on_frame=lambda i: check_stop())
     prefix = f"{scene_id}/{traj_id}/"
@@ -326,7 +326,7 @@ float32 RGB is 12, half for the linear EXR."""
 
 def estimate(cfg: BuildConfig) -> dict[str, int]:
     """Estimates of a build's needs: ``{"frames", "memory_per_process", "disk"}`` (bytes; see the constants)."""
-    h, w = cfg.render.settings().film_size
+    h, w = cfg.render.film_size
     frames = cfg.scenes.count * cfg.trajectories.count * cfg.trajectory_config().frames
     per_pixel = sum(FILE_BYTES_PER_PIXEL[m] for m in cfg.render.modalities)
     per_pixel += FILE_BYTES_PER_PIXEL["rgb_linear"] * (cfg.render.rgb_exr and "rgb" in cfg.render.modalities)
@@ -610,7 +610,7 @@ def _build(config: BuildConfig, out: Path, resume: bool, workers: int | None, sc
     seeds = dict(config.scene_ids())
     scenes_meta = {sid: {"seed": seed, "split": split_of[sid], "trajectories": []} for sid, seed in seeds.items()}
     traj_meta: dict[str, dict] = {}
-    fh, fw = config.render.settings().film_size
+    fh, fw = config.render.film_size
     expected = config.scenes.count * config.trajectories.count * config.trajectory_config().frames
     done = 0
     chunk = config.compute.chunk_frames

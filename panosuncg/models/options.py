@@ -1,6 +1,8 @@
 """Training configuration: one validated pydantic object, loaded from TOML.
 
-Example (``panosuncg/configs/full.toml``)::
+A config is a packaged name (``full``, ``ablations/l1``: ``panosuncg/configs/<name>.toml``)
+or a TOML path, read by :mod:`panosuncg.config` (strict types, ``extends``, one error
+format). Example (``panosuncg/configs/full.toml``)::
 
     variant = "full"
     dataset = "data/small"
@@ -12,32 +14,28 @@ Example (``panosuncg/configs/full.toml``)::
 from __future__ import annotations
 
 import os
-import tomllib
-from importlib import resources
-from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from panosuncg.errors import PanosuncgError
+from panosuncg.config import ConfigModel, load
+from panosuncg.presets import TRAINING
 
 Variant = Literal["full", "no_pose_consistency", "single_pose", "equi", "equi_circular", "pose_gt", "noisy_pose_gt"]
 VARIANTS: tuple[str, ...] = Variant.__args__
 
 
-class Lambdas(BaseModel):
+class Lambdas(ConfigModel):
     """Loss weights (the paper's section 5.1 defaults)."""
 
-    model_config = ConfigDict(extra="forbid")
     pose: float = Field(0.1, ge=0, description="pose-consistency weight lambda_pose")
     sm: float = Field(0.04, ge=0, description="second-order smoothness weight lambda_sm")
     exp: float = Field(0.3, ge=0, description="explainability weight lambda_exp (0 disables the masks)")
 
 
-class Incremental(BaseModel):
+class Incremental(ConfigModel):
     """The paper's incremental training: start small, double the data when the loss is low."""
 
-    model_config = ConfigDict(extra="forbid")
     enabled: bool = True
     start_batches: int = Field(4, ge=1, description="initial training subset, in batches")
     gamma: float = Field(0.16, gt=0, description="initial threshold on an epoch's mean loss")
@@ -47,10 +45,8 @@ class Incremental(BaseModel):
     )
 
 
-class TrainConfig(BaseModel):
+class TrainConfig(ConfigModel):
     """Everything that determines a training run (units: metres, pixels, seconds)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     variant: Variant = "full"
     dataset: str = Field(description='dataset root (a built dataset), or "synthetic" for the analytic box rooms')
@@ -147,53 +143,15 @@ class TrainConfig(BaseModel):
         return 0.0 if self.variant == "no_pose_consistency" else self.lambdas.pose
 
 
-def _resolve(path: str | os.PathLike, relative_to: Path | None = None) -> Path:
-    """A config path as given, relative to the including file, or a packaged config name."""
-    p = Path(path)
-    if relative_to is not None and not p.is_absolute() and (relative_to / p).is_file():
-        return relative_to / p
-    if not p.is_file() and not p.suffix:
-        packaged = resources.files("panosuncg") / "configs" / f"{p.as_posix()}.toml"  # "full", "ablations/l1"
-        if packaged.is_file():
-            return Path(str(packaged))
-    return p
-
-
-def _read_toml(p: Path, seen: tuple[Path, ...] = ()) -> dict:
-    """TOML table of ``p`` with ``extends = "other"`` merged underneath (tables merged per key)."""
-    if p in seen:
-        raise PanosuncgError("config 'extends' forms a cycle", p)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PanosuncgError("training config not found", p) from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise PanosuncgError(f"unreadable training config ({exc})", p) from None
-    base_name = data.pop("extends", None)
-    if base_name is None:
-        return data
-    base = _read_toml(_resolve(base_name, p.parent), (*seen, p))
-    for k, v in data.items():
-        base[k] = {**base[k], **v} if isinstance(v, dict) and isinstance(base.get(k), dict) else v
-    return base
-
-
 def load_config(path: str | os.PathLike, **overrides) -> TrainConfig:
     """Read a TOML training config (a path, or the name of a packaged config such as ``"full"``).
 
     A config may start from another with ``extends = "full"`` (a packaged name or a
     path relative to it). ``overrides`` (None values ignored) replace top-level keys.
-    Raises PanosuncgError naming the file and the offending key.
+    Raises PanosuncgError ``<file>: <key>: <problem>``.
     """
-    p = _resolve(path)
-    data = _read_toml(p)
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return TrainConfig(**data)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        key = ".".join(str(x) for x in err["loc"]) or "config"
-        raise PanosuncgError(f"{key}: {err['msg']}", p) from None
+    given = {k: v for k, v in overrides.items() if v is not None}
+    return load(TrainConfig, path, TRAINING, prepare=lambda data: {**data, **given})
 
 
 def dump_config(cfg: TrainConfig) -> str:

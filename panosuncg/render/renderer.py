@@ -23,8 +23,10 @@ import gc
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import AfterValidator, Field
 
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
@@ -47,6 +49,17 @@ _QUALITY = {"fast": 4, "balanced": 5, "high": 6}
 # denoising than the 4 jittered rays used before, in 60 % of the time (bench/RESULTS.md,
 # "Guide rays"; 2 fixed rays were faster still but up to 2 % worse at low resolutions).
 GUIDE_OFFSETS = ((1 / 6, 1 / 2), (1 / 2, 5 / 6), (5 / 6, 1 / 6))
+# Upper limits of a build's [render] table: far beyond any dataset this project makes, low
+# enough that a typo (an extra digit) is refused at once rather than after hours or by the OOM killer.
+MAX_HEIGHT = 8192
+MAX_SPP = 65536
+MAX_PATH_DEPTH = 1024
+
+
+def _unique_passes(modalities: tuple[str, ...]) -> tuple[str, ...]:
+    if len(set(modalities)) != len(modalities):
+        raise ValueError(f"modalities lists a pass twice: {list(modalities)}")
+    return modalities
 
 
 @dataclass(frozen=True)
@@ -76,15 +89,18 @@ class RenderSettings:
         rgb_exr: also keep linear RGB (float32) in the frame as ``rgb_linear``.
     """
 
-    height: int = 512
-    camera: str = "equirect"
-    spp: int = 1
-    max_depth: int = 8
-    rr_depth: int = 1
-    light_sampling: str = "grid"
+    # The annotations are the schema of a build's ``[render]`` table (validated by pydantic,
+    # panosuncg.dataset.config); __post_init__ checks keyword construction in Python.
+    height: Annotated[int, Field(ge=2, le=MAX_HEIGHT, multiple_of=2)] = 512
+    camera: Literal[MODES] = "equirect"  # type: ignore[valid-type]
+    spp: Annotated[int, Field(ge=1, le=MAX_SPP)] = 1
+    max_depth: Annotated[int, Field(ge=1, le=MAX_PATH_DEPTH)] = 8
+    rr_depth: Annotated[int, Field(ge=1, le=MAX_PATH_DEPTH)] = 1
+    light_sampling: Literal[LIGHT_SAMPLING] = "grid"  # type: ignore[valid-type]
     denoise: bool = True
-    denoise_quality: str = "fast"
-    modalities: tuple[str, ...] = MODALITIES
+    denoise_quality: Literal["fast", "balanced", "high"] = "fast"
+    modalities: Annotated[tuple[Literal[MODALITIES], ...], Field(min_length=1),  # type: ignore[valid-type]
+                          AfterValidator(_unique_passes)] = MODALITIES
     rgb_exr: bool = False
 
     def __post_init__(self):

@@ -1,21 +1,20 @@
 """Scene generator parameters: a pydantic model and the TOML presets shipped in the package.
 
 A preset is a readable TOML file (``panosuncg/presets/scenes/<name>.toml``) with
-the sections of :class:`SceneConfig`. Unknown keys, wrong types and impossible values
-are rejected with one :class:`PanosuncgError` naming the file and the dotted key.
+the sections of :class:`SceneConfig`; a file may start from one with ``extends = "tiny"``.
+Files are read by :mod:`panosuncg.config`: unknown keys, wrong types and impossible values
+are rejected with one :class:`PanosuncgError`, ``<file>: <dotted.key>: <problem>``.
 """
 
 from __future__ import annotations
 
 import os
-import tomllib
-from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from panosuncg import presets
-from panosuncg.errors import PanosuncgError
+from panosuncg.config import ConfigModel, load, validate
+from panosuncg.presets import SCENES as PRESETS
 
 ROOM_TYPES = ("living_room", "bedroom", "kitchen", "bathroom", "office", "corridor")
 RoomType = Literal["living_room", "bedroom", "kitchen", "bathroom", "office", "corridor"]
@@ -24,16 +23,12 @@ PosFloat = Annotated[float, Field(gt=0)]
 UnitFloat = Annotated[float, Field(ge=0, le=1)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
 def _check_range(name: str, r: tuple[float, float]) -> None:
     if r[0] > r[1]:
         raise ValueError(f"{name}: lower bound {r[0]} exceeds upper bound {r[1]}")
 
 
-class LayoutConfig(_Strict):
+class LayoutConfig(ConfigModel):
     """Floor plan. Ranges are ``[min, max]``, drawn uniformly per scene (rooms: per scene)."""
 
     rooms: tuple[Annotated[int, Field(ge=1, le=10)], Annotated[int, Field(ge=1, le=10)]] = (4, 10)
@@ -64,7 +59,7 @@ class LayoutConfig(_Strict):
         return self
 
 
-class FurnitureConfig(_Strict):
+class FurnitureConfig(ConfigModel):
     """Furnishing. ``density`` scales the probability of every optional item (1 = default)."""
 
     density: Annotated[float, Field(ge=0, le=3)] = 1.0
@@ -72,14 +67,14 @@ class FurnitureConfig(_Strict):
     max_objects_per_room: Annotated[int, Field(ge=0, le=200)] = 40
 
 
-class MaterialsConfig(_Strict):
+class MaterialsConfig(ConfigModel):
     """Procedural textures: square, ``texture_px`` pixels a side (power of two)."""
 
     texture_px: Literal[64, 128, 256, 512, 1024] = 256
     glossy_probability: UnitFloat = 0.6
 
 
-class LightingConfig(_Strict):
+class LightingConfig(ConfigModel):
     """Emitters. Radiance is linear RGB (W/(m^2 sr)-like units of Mitsuba's `area` emitter).
 
     With ``daylight`` each scene draws a sun position and weather (from its seed, see
@@ -106,7 +101,7 @@ class LightingConfig(_Strict):
         return self
 
 
-class SceneConfig(_Strict):
+class SceneConfig(ConfigModel):
     """All parameters of :func:`panosuncg.scenes.generate_scene`."""
 
     name: str = "custom"
@@ -116,46 +111,22 @@ class SceneConfig(_Strict):
     lighting: LightingConfig = LightingConfig()
 
 
-def _format_error(exc: ValidationError) -> str:
-    err = exc.errors()[0]
-    key = ".".join(str(p) for p in err["loc"]) or "(top level)"
-    msg = err["msg"].removeprefix("Value error, ")
-    more = f" (and {exc.error_count() - 1} more problems)" if exc.error_count() > 1 else ""
-    if err["type"] == "extra_forbidden":
-        return f"unknown key '{key}'{more}"
-    return f"invalid value for '{key}': {msg}{more}"
-
-
-def config_from_dict(data: dict, source: str | os.PathLike | None = None) -> SceneConfig:
+def config_from_dict(data: dict, source: str | os.PathLike | None = None, prefix: str = "") -> SceneConfig:
     """Validate a parsed config mapping; raises PanosuncgError naming ``source`` and the key."""
-    try:
-        return SceneConfig.model_validate(data)
-    except ValidationError as exc:
-        raise PanosuncgError(_format_error(exc), source) from None
+    return validate(SceneConfig, data, source, prefix)
 
 
 def load_config(path: str | os.PathLike) -> SceneConfig:
-    """Read and validate a scene config TOML file."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PanosuncgError("config file not found", path) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise PanosuncgError(f"invalid TOML ({exc})", path) from None
-    data.setdefault("name", path.stem)
-    return config_from_dict(data, path)
+    """Read and validate a scene config file (or a preset name); ``name`` defaults to the file's stem."""
+    return load(SceneConfig, path, PRESETS)
 
 
 def preset_names() -> list[str]:
     """Names of the scene presets shipped in the package (``panosuncg/presets/scenes/``)."""
-    return presets.scene_preset_names()
+    return PRESETS.names()
 
 
 def load_preset(name: str) -> SceneConfig:
     """Load the packaged preset ``<name>.toml``; raises PanosuncgError listing the presets."""
-    try:
-        with presets.scene_preset_path(name) as path:
-            return load_config(path)
-    except FileNotFoundError:
-        raise PanosuncgError(f"unknown scene preset {name!r} (available: {', '.join(preset_names())})") from None
+    PRESETS.file(name)  # a preset, never a file of that name
+    return load(SceneConfig, name, PRESETS)

@@ -5,20 +5,20 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from panosuncg.config import ConfigModel
 
 Orientation = Literal["heading", "fixed", "handheld"]
 
 
-class TrajectoryConfig(BaseModel):
+class TrajectoryConfig(ConfigModel):
     """Everything that shapes a camera trajectory. Units: metres, seconds, radians.
 
     The defaults reproduce PanoSUNCG's capture: ~45 frames per trajectory at 5 fps
     (the rate the paper extracted its videos at) and a walking speed of 0.5 m/s,
     i.e. 0.1 m between frames.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     fps: float = Field(5.0, gt=0, description="frame rate (1/s)")
     speed: float = Field(0.5, gt=0, description="constant walking speed (m/s)")
