@@ -192,10 +192,7 @@ def read(config: str | os.PathLike, presets: Presets | None, relative_keys: Iter
 def _read_chain(f: Path | Traversable, presets: Presets | None, rel_keys: tuple[str, ...],
                 origins: dict[Key, str], seen: tuple[str, ...]) -> dict:
     src = str(f)
-    ident = os.path.realpath(src) if isinstance(f, Path) else src
-    if ident in seen:
-        chain = " -> ".join(Path(s).name for s in (*seen[seen.index(ident):], ident))
-        raise PanosuncgError(f"extends: cycle ({chain})", src)
+    seen = (*seen, _ident(f))
     text = _read_file(f, presets) if isinstance(f, Path) else f.read_text(encoding="utf-8")
     data = _parse(text, Path(src).suffix.lower(), src)
     for key in rel_keys:
@@ -212,9 +209,16 @@ def _read_chain(f: Path | Traversable, presets: Presets | None, rel_keys: tuple[
         origins.update(dict.fromkeys(_leaves(data), src))
         return data
     parent = _resolve_extends(f, parent_name, presets, src)
-    base = _read_chain(parent, presets, rel_keys, origins, (*seen, ident))
+    if _ident(parent) in seen:
+        chain = " -> ".join(Path(s).name for s in (*seen[seen.index(_ident(parent)):], _ident(parent)))
+        raise PanosuncgError(f"extends: cycle ({chain})", src)
+    base = _read_chain(parent, presets, rel_keys, origins, seen)
     origins.update(dict.fromkeys(_leaves(data), src))
     return merge(base, data)
+
+
+def _ident(f: Path | Traversable) -> str:
+    return os.path.realpath(f) if isinstance(f, Path) else str(f)
 
 
 def _resolve_extends(f: Path | Traversable, name: object, presets: Presets | None, src: str
@@ -222,7 +226,7 @@ def _resolve_extends(f: Path | Traversable, name: object, presets: Presets | Non
     if not isinstance(name, str) or not name:
         raise PanosuncgError(f"extends: must be a preset name or a path, got {name!r}", src)
     if isinstance(f, Path):
-        rel = f.parent / name
+        rel = Path(os.path.normpath(f.parent / name))
         if presets is None or name.endswith(SUFFIXES) or (name not in presets.names() and rel.is_file()):
             if not rel.is_file():
                 raise PanosuncgError(f"extends: file not found: {rel}", src)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -64,18 +65,18 @@ def manifest_bytes(ds: Path) -> bytes:
 
 
 def test_config_errors_name_the_key(tmp_path):
-    with pytest.raises(PanosuncgError, match=r"unknown key 'render.sppp'"):
+    with pytest.raises(PanosuncgError, match=r"^render\.sppp: unknown key$"):
         config_from_dict({"scenes": {"count": 1}, "render": {"sppp": 4}})
     with pytest.raises(PanosuncgError, match="splits train"):
         config_from_dict({"scenes": {"count": 3}, "splits": {"train": 1, "test": 1}})
-    with pytest.raises(PanosuncgError, match=r"trajectories.params.speeed"):
+    with pytest.raises(PanosuncgError, match=r"^trajectories\.params\.speeed: unknown key$"):
         config_from_dict({"trajectories": {"params": {"speeed": 1.0}}})
-    with pytest.raises(PanosuncgError, match=r"layout"):
+    with pytest.raises(PanosuncgError, match=r"^scenes\.params\.layout\.roooms: unknown key$"):
         config_from_dict({"scenes": {"preset": "tiny", "params": {"layout": {"roooms": [1, 2]}}}})
     with pytest.raises(PanosuncgError, match="not found"):
         load_build_config(tmp_path / "missing.toml")
     bad = write_config(tmp_path, CONFIG.replace("height = 32", "height = 33"))
-    with pytest.raises(PanosuncgError, match=r"render.height"):
+    with pytest.raises(PanosuncgError, match=rf"^{re.escape(str(bad))}: render\.height: "):
         load_build_config(bad)
 
 

@@ -4,6 +4,7 @@ verified resume, manifest pinning, and SIGINT / SIGTERM that stop a build cleanl
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -32,14 +33,14 @@ TRAJ = "scene_00004/traj_00"
     ({"render": {"spp": 1e9}}, "render.spp"),
     ({"render": {"height": 100000}}, "render.height"),
     ({"render": {"modalities": []}}, "render.modalities"),
-    ({"render": {"modalities": ["rgb", "rgb"]}}, "render"),
+    ({"render": {"modalities": ["rgb", "rgb"]}}, "render.modalities"),
     ({"render": {"denoise": "yes"}}, "render.denoise"),
     ({"trajectories": {"noise_scale": float("inf")}}, "trajectories.noise_scale"),
     ({"trajectories": {"count": 10**6}}, "trajectories.count"),
     ({"trajectories": {"params": {"frames": 10**8}}}, "trajectories.params.frames"),
 ])
 def test_config_types_and_ranges_are_strict(data, key):
-    with pytest.raises(PanosuncgError, match=rf"invalid value for '{key}"):
+    with pytest.raises(PanosuncgError, match=rf"^{re.escape(key)}: "):
         config_from_dict(data)
 
 

@@ -175,10 +175,8 @@ def test_renderer_uses_the_grid_by_default(apartment):
 def test_light_sampling_setting_is_validated():
     with pytest.raises(PanosuncgError, match="light_sampling"):
         RenderSettings(light_sampling="nearest")
-    from pydantic import ValidationError
+    from panosuncg.dataset.config import config_from_dict
 
-    from panosuncg.dataset.config import RenderSection
-
-    with pytest.raises(ValidationError):
-        RenderSection(light_sampling="nearest")
-    assert RenderSection().settings().light_sampling == "grid"
+    with pytest.raises(PanosuncgError, match=r"^render\.light_sampling: Input should be 'grid' or 'uniform'"):
+        config_from_dict({"render": {"light_sampling": "nearest"}})
+    assert config_from_dict({}).render == RenderSettings()

@@ -75,15 +75,14 @@ class ScenesSection(ConfigModel):
     files: tuple[str, ...] = ()
     import_params: ImportOptions = ImportOptions()  # type: ignore[valid-type]
 
-    @model_validator(mode="before")
-    @classmethod
-    def _expand_files(cls, data):
-        if not isinstance(data, dict) or not data.get("files"):
-            return data
+    @model_validator(mode="after")
+    def _expand_files(self) -> ScenesSection:
+        # An after-validator: a before-validator would hand the nested tables on as Python
+        # objects, which strict validation of a file's arrays as tuples refuses.
+        if not self.files:
+            return self
         found: list[str] = []
-        for entry in data["files"]:
-            if not isinstance(entry, str):
-                return data  # the field's own type check reports it
+        for entry in self.files:
             p = Path(entry)
             if p.is_file() and p.suffix.lower() in MESH_SUFFIXES or (p / "scene.json").is_file():
                 found.append(str(p.resolve()))
@@ -95,9 +94,11 @@ class ScenesSection(ConfigModel):
                 found += [str(q.resolve()) for q in inner]
             else:
                 raise ValueError(f"{entry}: no such mesh file or folder")
-        if "count" in data and data["count"] != len(found):
-            raise ValueError(f"count = {data['count']} but files name {len(found)} scenes (leave count out)")
-        return {**data, "files": found, "count": len(found)}
+        if "count" in self.model_fields_set and self.count != len(found):
+            raise ValueError(f"count = {self.count} but files name {len(found)} scenes (leave count out)")
+        object.__setattr__(self, "files", tuple(found))  # frozen; still being validated
+        object.__setattr__(self, "count", len(found))
+        return self
 
 
 class SplitsSection(ConfigModel):

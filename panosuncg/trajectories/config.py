@@ -68,6 +68,16 @@ class TrajectoryConfig(ConfigModel):
     max_legs: int = Field(6, ge=1, description="most goal-to-goal legs chained to reach the length")
 
     @model_validator(mode="after")
+    def _short_targets(self) -> TrajectoryConfig:
+        """An unset ``min_frames`` never exceeds ``frames`` (``--frames 6`` just works).
+
+        (An after-validator: a before-validator would hand nested data on as Python objects,
+        which strict validation of a file's arrays as tuples refuses.)"""
+        if "min_frames" not in self.model_fields_set and "frames" in self.model_fields_set:
+            object.__setattr__(self, "min_frames", min(10, max(2, self.frames)))
+        return self
+
+    @model_validator(mode="after")
     def _check(self) -> TrajectoryConfig:
         lo, hi = self.height_range
         if not 0 < lo <= hi:
@@ -82,13 +92,6 @@ class TrajectoryConfig(ConfigModel):
             raise ValueError("min_frames must not exceed frames")
         return self
 
-    @model_validator(mode="before")
-    @classmethod
-    def _short_targets(cls, data):
-        """An unset ``min_frames`` never exceeds ``frames`` (``--frames 6`` just works)."""
-        if isinstance(data, dict) and "min_frames" not in data and isinstance(data.get("frames"), int):
-            data = {**data, "min_frames": min(10, max(2, data["frames"]))}
-        return data
 
     @property
     def step(self) -> float:
