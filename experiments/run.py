@@ -92,6 +92,16 @@ def _read_curve(path: Path) -> list[dict]:
         return [{k: (int(v) if k == "step" else float(v)) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+def _parse_set(item: str) -> tuple[str, object]:
+    """``"threads=1"`` -> ``("threads", 1)``: the value as a TOML value (configs are typed
+    strictly), else as a bare string (``decoder=deconv``)."""
+    key, value = item.split("=", 1)
+    try:
+        return key, tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, value
+
+
 def run_seed(row: str, spec: dict, defaults: dict, seed: int, args: argparse.Namespace) -> dict:
     """Train (or continue), predict, score one seed of ``row``; returns its record (also written)."""
     dataset = Path(args.dataset or defaults["dataset"]).resolve()
@@ -108,7 +118,7 @@ def run_seed(row: str, spec: dict, defaults: dict, seed: int, args: argparse.Nam
     }
     cfg = load_config(spec["config"], **overrides)
     if args.set:
-        cfg = load_config(spec["config"], **overrides, **dict(kv.split("=", 1) for kv in args.set))
+        cfg = load_config(spec["config"], **overrides, **dict(_parse_set(kv) for kv in args.set))
     reuse = spec.get("reuse")  # prediction-only rows (e.g. no forward/backward averaging) reuse a trained row
     model_dir = runs / reuse / f"seed{seed}" if reuse else run_dir
     summary = None
