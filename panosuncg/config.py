@@ -61,16 +61,10 @@ Source = str | os.PathLike | None
 class ConfigModel(BaseModel):
     """Base of every settings model: unknown keys are errors, instances are frozen.
 
-    Validate data with :meth:`from_data` (strict types, the one error format).
+    Validate data with :func:`validate` (strict types, the one error format).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-
-    @classmethod
-    def from_data(cls: type[M], data: Mapping, source: Source = None, prefix: str = "",
-                  origins: Mapping[Key, str] | None = None) -> M:
-        """Validate ``data`` (a parsed file); see :func:`validate`."""
-        return validate(cls, data, source, prefix, origins)
 
 
 @dataclass(frozen=True)
