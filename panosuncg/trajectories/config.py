@@ -5,20 +5,20 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from panosuncg.config import ConfigModel
 
 Orientation = Literal["heading", "fixed", "handheld"]
 
 
-class TrajectoryConfig(BaseModel):
+class TrajectoryConfig(ConfigModel):
     """Everything that shapes a camera trajectory. Units: metres, seconds, radians.
 
     The defaults reproduce PanoSUNCG's capture: ~45 frames per trajectory at 5 fps
     (the rate the paper extracted its videos at) and a walking speed of 0.5 m/s,
     i.e. 0.1 m between frames.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     fps: float = Field(5.0, gt=0, description="frame rate (1/s)")
     speed: float = Field(0.5, gt=0, description="constant walking speed (m/s)")
@@ -68,6 +68,16 @@ class TrajectoryConfig(BaseModel):
     max_legs: int = Field(6, ge=1, description="most goal-to-goal legs chained to reach the length")
 
     @model_validator(mode="after")
+    def _short_targets(self) -> TrajectoryConfig:
+        """An unset ``min_frames`` never exceeds ``frames`` (``--frames 6`` just works).
+
+        (An after-validator: a before-validator would hand nested data on as Python objects,
+        which strict validation of a file's arrays as tuples refuses.)"""
+        if "min_frames" not in self.model_fields_set and "frames" in self.model_fields_set:
+            object.__setattr__(self, "min_frames", min(10, max(2, self.frames)))
+        return self
+
+    @model_validator(mode="after")
     def _check(self) -> TrajectoryConfig:
         lo, hi = self.height_range
         if not 0 < lo <= hi:
@@ -82,13 +92,6 @@ class TrajectoryConfig(BaseModel):
             raise ValueError("min_frames must not exceed frames")
         return self
 
-    @model_validator(mode="before")
-    @classmethod
-    def _short_targets(cls, data):
-        """An unset ``min_frames`` never exceeds ``frames`` (``--frames 6`` just works)."""
-        if isinstance(data, dict) and "min_frames" not in data and isinstance(data.get("frames"), int):
-            data = {**data, "min_frames": min(10, max(2, data["frames"]))}
-        return data
 
     @property
     def step(self) -> float:
