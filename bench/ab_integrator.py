@@ -46,10 +46,13 @@ def main() -> None:
         height=args.height, spp=args.spp, max_depth=args.max_depth, rr_depth=args.rr_depth, denoise=False,
         modalities=("rgb",)))
     mi = r.mi
-    spec = importlib.util.spec_from_file_location("other_integrator", Path(args.other) / "panosuncg/render/integrator.py")
-    other = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(other)
-    cls = other._make_class(mi)
+    # The other tree's integrator class: module-level in render/plugins.py (this layout), or
+    # built by integrator.py's _make_class (trees before it).
+    other = _load(Path(args.other) / "panosuncg/render/integrator.py", "other_integrator")
+    if hasattr(other, "_make_class"):
+        cls = other._make_class(mi)
+    else:
+        cls = _load(Path(args.other) / "panosuncg/render/plugins.py", "other_plugins").PanoPath
     mi.register_integrator("panosuncg_path_other", lambda props: cls(props))
     theirs = mi.load_dict({"type": "panosuncg_path_other", "max_depth": args.max_depth, "rr_depth": args.rr_depth})
     theirs.set_light_grid(other.light_grid(mi, r.scene))
@@ -72,6 +75,14 @@ def main() -> None:
         print(f"{k:5s} median {np.median(v):.3f} s  runs " + " ".join(f"{x:.3f}" for x in v) + f"  image mean {means[k]:.6f}")
     ratio = np.array(times["this"]) / np.array(times["other"])
     print("this/other per pair " + " ".join(f"{x:.3f}" for x in ratio) + f"  median {np.median(ratio):.3f}")
+
+
+def _load(path: Path, name: str):
+    """Execute the module file ``path`` as module ``name`` (its own imports resolve in this tree)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 if __name__ == "__main__":

@@ -5,6 +5,10 @@ to get ``scalar_rgb``), then ``cuda_ad_rgb`` when a CUDA device is usable, then
 ``llvm_ad_rgb`` with a libLLVM >= 16 found on this machine (Dr.Jit 1.5 crashes
 on LLVM 15 with "Cannot select ... fminimum"), else a one-line error saying what to
 install. ``DRJIT_LIBLLVM_PATH`` set by the user always wins.
+
+Shared by the stages that use Mitsuba (scene export, rendering); it imports none of them.
+panosuncg's plugins are registered by the stage that uses them, once the variant is set
+(:mod:`panosuncg.scenes.plugins`, :mod:`panosuncg.render.plugins`).
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import functools
 import glob
 import os
 import re
+import sys
 from types import ModuleType
 
 from panosuncg.errors import PanosuncgError
@@ -92,12 +97,16 @@ def mitsuba(variant: str | None = None) -> ModuleType:
             if find_libllvm() is None:
                 raise PanosuncgError(INSTALL_HINT)
             mi.set_variant("llvm_ad_rgb")
-    from panosuncg.render.sensors import register_sensors
-    from panosuncg.render.textures import register_textures
-
-    register_sensors(mi)
-    register_textures(mi)
     return mi
+
+
+def active() -> ModuleType:
+    """The ``mitsuba`` module with a variant set: the variant already chosen in this process
+    (by :func:`mitsuba` or ``mi.set_variant``), else :func:`mitsuba`'s choice."""
+    mi = sys.modules.get("mitsuba")
+    if mi is not None and mi.variant() is not None:
+        return mi
+    return mitsuba()
 
 
 def variant() -> str:

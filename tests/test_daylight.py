@@ -14,9 +14,9 @@ from panosuncg.geometry.equirect import equirect_rays
 from panosuncg.geometry.poses import level_camera_rotation
 from panosuncg.render.integrator import light_grid
 from panosuncg.render.renderer import FrameRenderer, RenderSettings
-from panosuncg.render.textures import sky_panel
 from panosuncg.scenes.classes import CLASS_ID
 from panosuncg.scenes.daylight import LUMA, _hemisphere, draw_daylight, scene_daylight, sky_numpy
+from panosuncg.scenes.mitsuba import sky_panel
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
 

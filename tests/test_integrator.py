@@ -15,9 +15,9 @@ from panosuncg import scenes
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import linear_to_srgb8
-from panosuncg.render.integrator import emitter_triangles, light_grid, register_integrators
+from panosuncg.render.integrator import emitter_triangles, light_grid
 from panosuncg.render.renderer import RenderSettings
-from panosuncg.render.sensors import register_sensors, sensor_dict
+from panosuncg.render.sensors import sensor_dict
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
 
@@ -40,8 +40,9 @@ def apartment():
 
 def load(d: dict, T: np.ndarray, integrator: str, height: int = 16, spp: int = 4):
     mi = mitsuba()
-    register_sensors(mi)
-    register_integrators(mi)
+    from panosuncg.render import plugins
+
+    plugins.register(mi)
     d = dict(d, sensor=sensor_dict(mi, "equirect", height, spp),
              integrator={"type": integrator, "max_depth": 8, "rr_depth": 1})
     scene = mi.load_dict(d)

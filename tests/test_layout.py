@@ -12,16 +12,10 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "panosuncg"
 # Parts in pipeline order: a part may import only parts before it (and itself).
 ORDER = ("scenes", "trajectories", "render", "dataset", "models", "scoring", "cli")
-SHARED = {"", "errors", "fileio", "geometry", "presets"}  # low level: no panosuncg part below
-PART_OF = {"_mitsuba": "render", "preview": "cli", "demo": "cli", "__main__": "cli"}
-# Known back edges, left for the branches that own these files (issue 25, items 3 and 4):
-# scenes' Mitsuba export samples area lights with rendering's texture code, and it and the
-# scene preview load Mitsuba through the variant chooser, which registers rendering's plugins.
-KNOWN_BACK_EDGES = {
-    ("panosuncg.scenes.mitsuba", "panosuncg.render.textures"),
-    ("panosuncg.scenes.mitsuba", "panosuncg._mitsuba"),
-    ("panosuncg.scenes.preview", "panosuncg._mitsuba"),
-}
+SHARED = {"", "errors", "fileio", "geometry", "presets", "_mitsuba"}  # low level: no panosuncg part below
+PART_OF = {"preview": "cli", "demo": "cli", "__main__": "cli"}
+# Known back edges, left for the branches that own these files (issue 25).
+KNOWN_BACK_EDGES: set[tuple[str, str]] = set()
 
 
 def _part(module: str) -> str:

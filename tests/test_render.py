@@ -10,7 +10,6 @@ import trimesh
 from scipy.ndimage import maximum_filter
 from scipy.spatial.transform import Rotation
 
-from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import linear_to_srgb8, read_depth_exr, read_exr, read_normal_exr, read_png
 from panosuncg.geometry.cubemap import equi_to_cube_np, face_rays
@@ -403,10 +402,10 @@ def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch
     run with the cyclic collector paused, and it is back on afterwards."""
     import gc
 
-    from panosuncg.render import sensors
+    from panosuncg.render import plugins
 
     d, labels, _ = room
-    cls = sensors._registered[mitsuba().variant()]
+    cls = plugins.PanoSensor
     seen: list[bool] = []
     orig = cls.local_directions
     monkeypatch.setattr(cls, "local_directions", lambda self, p: (seen.append(gc.isenabled()), orig(self, p))[1])

@@ -90,11 +90,10 @@ def test_scene_with_other_shapes_falls_back_to_mitsuba(mi):
 
 
 def test_path_tracer_with_the_table_renders_mitsubas_path(apartment, mi):
-    from panosuncg.render.integrator import register_integrators
-    from panosuncg.render.sensors import register_sensors, sensor_dict
+    from panosuncg.render import plugins
+    from panosuncg.render.sensors import sensor_dict
 
-    register_sensors(mi)
-    register_integrators(mi)
+    plugins.register(mi)
     d, T = apartment
 
     def load(integrator):

@@ -3,9 +3,11 @@
 - :mod:`~panosuncg.render.renderer`: :class:`FrameRenderer` and :class:`RenderSettings`
   (RGB, depth, normals, labels of one frame), frame file writing;
 - :mod:`~panosuncg.render.trajectory`: the frames of one trajectory (``panosuncg render``);
-- :mod:`~panosuncg.render.sensors`, :mod:`~panosuncg.render.integrator`,
-  :mod:`~panosuncg.render.textures`: the Mitsuba plugins; :mod:`~panosuncg.render.mesh`,
-  :mod:`~panosuncg.render.surfaces`: meshes and the ray-surface table.
+- :mod:`~panosuncg.render.plugins`: the Mitsuba plugins (``panosuncg_pano`` sensor,
+  ``panosuncg_path`` integrator), registered once the variant is set; what they run is in
+  :mod:`~panosuncg.render.sensors` and :mod:`~panosuncg.render.integrator`;
+  :mod:`~panosuncg.render.mesh`, :mod:`~panosuncg.render.surfaces`: meshes and the
+  ray-surface table.
 
 Names are loaded on first use, so importing the package does not load Mitsuba.
 """

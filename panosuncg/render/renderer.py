@@ -28,7 +28,7 @@ import numpy as np
 
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
-from panosuncg.render.integrator import PLUGIN, light_grid, register_integrators, sun_light
+from panosuncg.render.integrator import PLUGIN, light_grid, sun_light
 from panosuncg.render.sensors import MODES, sensor_dict
 from panosuncg.render.surfaces import intersect, surface_table, to_device
 from panosuncg.scenes.classes import CLASS_ID
@@ -315,7 +315,9 @@ class FrameRenderer:
         sun = d.pop(SUN, None)
         d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
         if s.light_sampling == "grid":
-            register_integrators(mi)
+            from panosuncg.render import plugins
+
+            plugins.register(mi)
         d["integrator"] = {"type": PLUGIN if s.light_sampling == "grid" else "path",
                            "max_depth": int(s.max_depth), "rr_depth": int(s.rr_depth)}
         try:

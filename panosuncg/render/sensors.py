@@ -11,8 +11,9 @@ sub-pixel jitter for RGB, and ``p = (u + 0.5)/W`` gives exactly the pixel-centre
 (used by the geometry passes, :mod:`panosuncg.render.passes`). The cubemap film is
 ``6w x w``: faces side by side in the paper's order (back, down, front, left, right, up).
 
-The pose lives in an opaque Dr.Jit variable (:meth:`PanoSensor.set_pose`), so moving
-the camera between frames reuses the compiled kernels instead of recompiling.
+The pose lives in an opaque Dr.Jit variable (``set_pose``), so moving the camera between
+frames reuses the compiled kernels instead of recompiling. The plugin class is
+:class:`panosuncg.render.plugins.PanoSensor`; this module needs no Mitsuba variant at import.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def sensor_to_world(T_wc: np.ndarray) -> np.ndarray:
     Args:
         T_wc: [4, 4] camera-to-world rigid transform, OpenCV camera frame, metres.
     Returns:
-        [4, 4] float64 matrix for :meth:`PanoSensor.set_pose`. The plugin's local frame
+        [4, 4] float64 matrix for :meth:`panosuncg.render.plugins.PanoSensor.set_pose`. The plugin's local frame
         is the OpenCV camera frame, so this is ``T_wc`` itself after validation.
     Raises:
         PanosuncgError: if ``T_wc`` is not a finite rigid transform.
@@ -58,93 +59,9 @@ def face_rotations() -> np.ndarray:
     return face_rotations_np()
 
 
-def _make_class(mi: ModuleType) -> type:
-    import drjit as dr
-
-    class PanoSensor(mi.Sensor):
-        """Panoramic camera: ``mode`` "equirect" (film 2H x H) or "cubemap" (film 6w x w)."""
-
-        def __init__(self, props):
-            super().__init__(props)
-            self.mode = props.get("mode", "equirect")
-            if self.mode not in MODES:
-                raise PanosuncgError(f"sensor mode must be one of {MODES}, got {self.mode!r}")
-            if self.mode == "cubemap":
-                rot = face_rotations()  # [6, 3, 3] row-major
-                self.face_rot = mi.Float(rot.reshape(-1).astype(np.float32))
-            self.set_pose(np.array(props.get("to_world", mi.ScalarTransform4f()).matrix, dtype=np.float64))
-
-        def set_pose(self, T_wc: np.ndarray) -> None:
-            """Move the camera to ``T_wc`` [4, 4] (camera-to-world) without recompiling."""
-            M = sensor_to_world(T_wc).astype(np.float32)
-            self.origin = mi.Point3f(*[float(x) for x in M[:3, 3]])
-            self.rot = mi.Matrix3f(M[:3, :3])
-            dr.make_opaque(self.origin, self.rot)
-
-        def local_directions(self, p):
-            """Unit camera-frame directions for film positions ``p`` (mi.Point2f in [0,1)^2)."""
-            if self.mode == "equirect":
-                lon = 2.0 * dr.pi * p.x - dr.pi
-                lat = dr.pi * p.y - 0.5 * dr.pi
-                c = dr.cos(lat)
-                return mi.Vector3f(c * dr.sin(lon), dr.sin(lat), c * dr.cos(lon))
-            fx = p.x * 6.0
-            face = mi.UInt32(dr.clip(dr.floor(fx), 0.0, 5.0))
-            a = 2.0 * (fx - mi.Float(face)) - 1.0  # face-right, [-1, 1)
-            b = 2.0 * p.y - 1.0  # face-down
-            base = face * 9
-            col = [dr.gather(mi.Float, self.face_rot, base + k) for k in range(9)]
-            d = mi.Vector3f(
-                col[0] * a + col[1] * b + col[2],
-                col[3] * a + col[4] * b + col[5],
-                col[6] * a + col[7] * b + col[8],
-            )
-            return dr.normalize(d)
-
-        def world_rays(self, p, time=0.0, wavelengths=None):
-            d_local = self.local_directions(p)
-            d = dr.normalize(self.rot @ d_local)
-            if wavelengths is None:
-                return mi.Ray3f(self.origin, d)
-            return mi.Ray3f(self.origin, d, time, wavelengths)
-
-        def sample_ray(self, time, wavelength_sample, position_sample, aperture_sample, active=True):
-            wavelengths, weight = self.sample_wavelengths(
-                dr.zeros(mi.SurfaceInteraction3f), wavelength_sample, active
-            )
-            return self.world_rays(position_sample, time, wavelengths), weight
-
-        def sample_ray_differential(self, time, wavelength_sample, position_sample, aperture_sample, active=True):
-            ray, weight = self.sample_ray(time, wavelength_sample, position_sample, aperture_sample, active)
-            return mi.RayDifferential3f(ray), weight
-
-        def bbox(self):
-            return mi.ScalarBoundingBox3f()
-
-        def traverse(self, callback):
-            super().traverse(callback)
-
-        def to_string(self):
-            return f"PanoSensor[mode={self.mode}]"
-
-    return PanoSensor
-
-
-_registered: dict[str, type] = {}
-
-
-def register_sensors(mi: ModuleType) -> None:
-    """Register panosuncg's sensor plugins with Mitsuba (idempotent per variant)."""
-    variant = mi.variant()
-    if variant in _registered:
-        return
-    cls = _make_class(mi)
-    mi.register_sensor(PLUGIN, lambda props: cls(props))
-    _registered[variant] = cls
-
-
 def sensor_dict(mi: ModuleType, mode: str, height: int, spp: int) -> dict:
-    """``mi.load_dict`` entry for a panoramic sensor with an RGB film and box filter.
+    """``mi.load_dict`` entry for a panoramic sensor with an RGB film and box filter
+    (registers the plugin, :func:`panosuncg.render.plugins.register`).
 
     Args:
         mode: "equirect" (film 2H x H) or "cubemap" (film 6w x w, ``w = height // 2``).
@@ -153,6 +70,9 @@ def sensor_dict(mi: ModuleType, mode: str, height: int, spp: int) -> dict:
     """
     if mode not in MODES:
         raise PanosuncgError(f"camera mode must be one of {MODES}, got {mode!r}")
+    from panosuncg.render import plugins
+
+    plugins.register(mi)
     width, film_h = (2 * height, height) if mode == "equirect" else (6 * (height // 2), height // 2)
     return {
         "type": PLUGIN,

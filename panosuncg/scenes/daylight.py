@@ -9,7 +9,7 @@ radiance of the upper hemisphere.
 
 The sky formula is written once for numpy and Dr.Jit (:func:`sky_radiance` takes the
 array functions), so the texture the renderer evaluates (``panosuncg_sky`` in
-:mod:`panosuncg.render.textures`) and the numpy reference the tests use are the same code.
+:mod:`panosuncg.scenes.plugins`) and the numpy reference the tests use are the same code.
 Directions are world unit vectors, z up.
 """
 

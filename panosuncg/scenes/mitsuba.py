@@ -5,7 +5,8 @@ integrator: one mesh per SceneObject (built in memory with ``mi.Mesh``), keyed
 ``obj{instance:05d}_{semantic:03d}_{k}`` so :func:`shape_labels` can map a hit
 shape's ``id()`` back to labels; two-sided BSDFs with bitmap textures (linear
 float32, converted from the sRGB albedo); area emitters for ceiling panels and
-window views (textured radiance sampled by area, :mod:`panosuncg.render.textures`);
+window views (textured radiance sampled by area: :func:`area_sampled`, the plugins of
+:mod:`panosuncg.scenes.plugins`);
 with daylight (:mod:`panosuncg.scenes.daylight`) the window views show the sky seen
 from the room's centre (``panosuncg_sky``), the lamps of rooms with windows are dimmed,
 and a ``directional`` emitter keyed :data:`SUN` carries the sun (Mitsuba's own
@@ -90,7 +91,6 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
         requested, ``"outside_env"``. The renderer adds ``sensor`` and ``integrator``.
     """
     from panosuncg._mitsuba import mitsuba
-    from panosuncg.render.textures import area_sampled, sky_panel
     from panosuncg.scenes.daylight import lamp_scales, scene_daylight
 
     mi = mitsuba()
@@ -131,6 +131,24 @@ def to_mitsuba(scene, environment: bool = False) -> dict:
     if environment or sky:
         out["outside_env"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(sky or ENV_RADIANCE)}}
     return out
+
+
+def area_sampled(mi, inner: dict) -> dict:
+    """``mi.load_dict`` entry for emitter radiance ``inner`` (a texture dict) sampled by area
+    (``panosuncg_area_sampled``, registered here)."""
+    from panosuncg.scenes import plugins
+
+    plugins.register(mi)
+    return {"type": plugins.AREA_SAMPLED, "inner": mi.load_dict(inner)}
+
+
+def sky_panel(mi, daylight, eye):
+    """A :class:`panosuncg.scenes.plugins.SkyPanelTexture` (for an ``area`` emitter's
+    ``radiance``) showing ``daylight`` as seen from ``eye`` ([3], world metres)."""
+    from panosuncg.scenes import plugins
+
+    plugins.register(mi)
+    return plugins.SkyPanelTexture(mi.Properties(), daylight, eye)
 
 
 def _room_of(scene, obj) -> int | None:
