@@ -12,7 +12,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "panosuncg"
 # Parts in pipeline order: a part may import only parts before it (and itself).
 ORDER = ("scenes", "trajectories", "render", "dataset", "models", "scoring", "cli")
-SHARED = {"", "errors", "fileio", "geometry", "presets", "_mitsuba"}  # low level: no panosuncg part below
+SHARED = {"", "errors", "fileio", "geometry", "presets", "_mitsuba", "_lazy"}  # low level: no panosuncg part below
 PART_OF = {"preview": "cli", "demo": "cli", "__main__": "cli"}
 # Known back edges, left for the branches that own these files (issue 25).
 KNOWN_BACK_EDGES: set[tuple[str, str]] = set()
@@ -68,3 +68,20 @@ def test_each_part_imports_alone_and_declares_its_names(part):
             "[getattr(m, n) for n in m.__all__]")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr[-2000:]
+
+
+def test_lazy_exports_load_on_first_use_and_match_all():
+    from panosuncg._lazy import lazy_exports
+
+    ns = {"__name__": "panosuncg.geometry", "__all__": ["make_pose"]}
+    getattr_, dir_ = lazy_exports(ns, {"poses": ("make_pose",)})
+    assert "make_pose" not in ns and "make_pose" in dir_()
+    from panosuncg.geometry.poses import make_pose
+
+    assert getattr_("make_pose") is make_pose and ns["make_pose"] is make_pose  # cached
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        getattr_("nope")
+    with pytest.raises(ImportError, match="differ"):
+        lazy_exports({"__name__": "p", "__all__": ["a", "b"]}, {"m": ("a",)})
+    code = "import sys, panosuncg.dataset, panosuncg.models, panosuncg.render; assert 'torch' not in sys.modules and 'mitsuba' not in sys.modules"
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0

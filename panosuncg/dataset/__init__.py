@@ -14,32 +14,17 @@ Names are loaded on first use, so the builder and the manifest need no torch.
 
 from __future__ import annotations
 
-import importlib
+from panosuncg._lazy import lazy_exports
 
-_WHERE = {
-    "BuildConfig": "config",
-    "load_build_config": "config",
-    "make_manifest": "manifest",
-    "read_manifest": "manifest",
-    "read_split_file": "manifest",
-    "split_scenes": "manifest",
-    "scene_trajectories": "manifest",
-    "frame_path": "manifest",
-    "list_frames": "manifest",
-    "check_dataset": "check",
-    "PanoSequenceDataset": "reader",
-    "resize_image": "transforms",
-    "resize_nearest": "transforms",
-}
-
-__all__ = sorted(_WHERE)
-
-
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__all__ = [
+    "BuildConfig", "PanoSequenceDataset", "check_dataset", "frame_path", "list_frames",
+    "load_build_config", "make_manifest", "read_manifest", "read_split_file", "resize_image",
+    "resize_nearest", "scene_trajectories", "split_scenes",
+]
+__getattr__, __dir__ = lazy_exports(globals(), {
+    "config": ("BuildConfig", "load_build_config"),
+    "manifest": ("make_manifest", "read_manifest", "read_split_file", "split_scenes", "scene_trajectories", "frame_path", "list_frames"),
+    "check": ("check_dataset",),
+    "reader": ("PanoSequenceDataset",),
+    "transforms": ("resize_image", "resize_nearest"),
+})

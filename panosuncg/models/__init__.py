@@ -12,28 +12,16 @@ Names are loaded on first use, so importing the package does not load torch.
 
 from __future__ import annotations
 
-import importlib
+from panosuncg._lazy import lazy_exports
 
-_WHERE = {
-    "DepthPoseModel": "networks",
-    "LossWeights": "losses",
-    "compute_losses": "losses",
-    "TrainConfig": "options",
-    "load_config": "options",
-    "build_model": "trainer",
-    "load_model": "predict",
-    "predict_dataset": "predict",
-    "shipped_weights": "predict",
-}
-
-__all__ = sorted(_WHERE)
-
-
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__all__ = [
+    "DepthPoseModel", "LossWeights", "TrainConfig", "build_model", "compute_losses",
+    "load_config", "load_model", "predict_dataset", "shipped_weights",
+]
+__getattr__, __dir__ = lazy_exports(globals(), {
+    "networks": ("DepthPoseModel",),
+    "losses": ("LossWeights", "compute_losses"),
+    "options": ("TrainConfig", "load_config"),
+    "trainer": ("build_model",),
+    "predict": ("load_model", "predict_dataset", "shipped_weights"),
+})

@@ -14,28 +14,13 @@ Names are loaded on first use, so importing the package does not load Mitsuba.
 
 from __future__ import annotations
 
-import importlib
+from panosuncg._lazy import lazy_exports
 
-_WHERE = {
-    "FrameRenderer": "renderer",
-    "RenderSettings": "renderer",
-    "MODALITIES": "renderer",
-    "write_frame": "renderer",
-    "strip_to_faces": "renderer",
-    "faces_to_strip": "renderer",
-    "get_renderer": "trajectory",
-    "render_frames": "trajectory",
-    "render_trajectory": "trajectory",
-}
-
-__all__ = sorted(_WHERE)
-
-
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__all__ = [
+    "FrameRenderer", "MODALITIES", "RenderSettings", "faces_to_strip", "get_renderer",
+    "render_frames", "render_trajectory", "strip_to_faces", "write_frame",
+]
+__getattr__, __dir__ = lazy_exports(globals(), {
+    "renderer": ("FrameRenderer", "RenderSettings", "MODALITIES", "write_frame", "strip_to_faces", "faces_to_strip"),
+    "trajectory": ("get_renderer", "render_frames", "render_trajectory"),
+})
