@@ -3,7 +3,7 @@
 Usage:
     .venv/bin/python bench/bench_data.py [--dataset DIR] [--height 256] [--frames 12] [--workers 0 2] [--epochs 2]
 
-Without ``--dataset`` it renders a test-fixture dataset (tests/data_fixtures.py: 3 box
+Without ``--dataset`` it renders a test-kit dataset (panosuncg.testing.write_tiny_dataset: 3 box
 rooms, 4 trajectories, PNG + EXR frames as the builder writes them) of ``--height`` into
 a temporary directory. Each configuration reads every snippet of the train and val
 splits (batch 4, shuffled) for ``--epochs`` timed epochs after a warm-up epoch that
@@ -14,14 +14,11 @@ DataLoader workers.
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import torch
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 
 def _throughput(ds, workers: int, epochs: int) -> float:
@@ -56,7 +53,7 @@ def main() -> None:
     tmp = tempfile.TemporaryDirectory()
     root = args.dataset
     if root is None:
-        from data_fixtures import write_tiny_dataset
+        from panosuncg.testing import write_tiny_dataset
 
         root = Path(tmp.name) / "ds"
         t = time.perf_counter()

@@ -32,7 +32,7 @@ import numpy as np
 from panosuncg.fileio import read_depth_exr, write_depth_exr, write_json
 from panosuncg.geometry import write_tum
 from panosuncg.scoring import score
-from panosuncg.scoring.synthetic import synthetic_depth, synthetic_poses
+from panosuncg.testing import synthetic_depth, synthetic_poses
 
 MIN_DEPTH, MAX_DEPTH = 1e-3, 10.0
 

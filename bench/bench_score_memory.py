@@ -4,7 +4,7 @@ Each case is scored in a fresh subprocess (``score(..., workers=W)``), which rep
 peak resident memory (Linux VmHWM) after importing the harness (``import_mib``), after
 scoring the valid submission once to load every library (``warm_mib``: the bound of
 docs/threat-model.md is stated above this) and after scoring the case once more. The
-ground truth is synthetic (:mod:`panosuncg.scoring.synthetic`), ``--height`` rows, 2
+ground truth is synthetic (:mod:`panosuncg.testing`), ``--height`` rows, 2
 test scenes x 2 trajectories x ``--frames`` frames. Hostile cases: a two-part EXR whose
 second part is 8192 x 8192 (256 MiB decoded, ~0.3 MB on disk); a zip holding a 63 MiB
 comment-only ``poses.txt``; a 50 MB ``meta.json``; a ``meta.json`` nested 30000 deep::
@@ -72,12 +72,12 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
 
-    from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
+    from panosuncg.testing import write_gt_dataset, write_submission
 
     tmp = Path(tempfile.mkdtemp(prefix="score-memory-"))
     try:
         gt = tmp / "gt"
-        write_synthetic_dataset(gt, splits={"train": 0, "test": 2}, trajectories=2, frames=args.frames, height=args.height)
+        write_gt_dataset(gt, splits={"train": 0, "test": 2}, trajectories=2, frames=args.frames, height=args.height)
         good = write_submission(gt, tmp / "good")
         key = "scene_00000/traj_00"
         cases = {"valid": good}

@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
+from panosuncg.testing import box_rooms
 from panosuncg.trajectories import Planner, TrajectoryConfig
 from panosuncg.trajectories.planner import turn_angles
-from panosuncg.trajectories.testing import box_rooms
 
 
 def scenes(seeds: int):

@@ -6,12 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from data_fixtures import shared_tiny_dataset
+
+from panosuncg.testing import shared_tiny_dataset
 
 
 @pytest.fixture(scope="session")
 def tiny_dataset(tmp_path_factory, worker_id) -> Path:
-    """The rendered tiny dataset (:func:`data_fixtures.write_tiny_dataset`), built once per
+    """The rendered tiny dataset (:func:`panosuncg.testing.write_tiny_dataset`), built once per
     run and shared by the xdist workers; read-only (copy it with ``copy_dataset``)."""
     return shared_tiny_dataset(tmp_path_factory, worker_id)
 

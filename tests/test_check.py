@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from data_fixtures import copy_dataset, rehash
 
 from panosuncg.cli import cli
 from panosuncg.dataset.check import check_dataset
 from panosuncg.fileio import read_png, write_depth_exr
 from panosuncg.geometry import read_tum, write_tum
+from panosuncg.testing import copy_dataset, rehash
 
 TRAJ = "scene_00000/traj_01"
 
@@ -145,10 +145,9 @@ def test_broken_manifest_and_missing_directory(copy, tmp_path):
 
 def test_cubemap_dataset(tmp_path):
     """Cubemap strips (the renderer's w x 6w layout) pass; a flipped pose still fails."""
-    from data_fixtures import write_tiny_dataset
-
     from panosuncg.dataset import PanoSequenceDataset
     from panosuncg.errors import PanosuncgError
+    from panosuncg.testing import write_tiny_dataset
 
     root = write_tiny_dataset(tmp_path / "cube", height=64, frames=3, camera="cubemap")
     report = check_dataset(root)

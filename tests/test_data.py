@@ -8,12 +8,12 @@ import shutil
 import numpy as np
 import pytest
 import torch
-from data_fixtures import copy_dataset
 
 from panosuncg.dataset import PanoSequenceDataset, list_frames, read_manifest, resize_image
 from panosuncg.errors import PanosuncgError
 from panosuncg.fileio import read_depth_exr, read_png
 from panosuncg.geometry import equi_to_cube, read_tum, warp_equi
+from panosuncg.testing import copy_dataset
 
 H = 64
 

@@ -23,7 +23,7 @@ class Missing:
             raise ModuleNotFoundError(f"No module named {{name!r}}")
 sys.meta_path.insert(0, Missing())
 from pathlib import Path
-from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
+from panosuncg.testing import write_submission, write_gt_dataset
 from panosuncg.cli import main
 def run(argv):
     try:
@@ -39,7 +39,7 @@ def _python(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
 
 def test_score_a_submission_without_the_heavy_packages(tmp_path):
     code = f"""
-write_synthetic_dataset("gt", frames=3, height=16)
+write_gt_dataset("gt", frames=3, height=16)
 sub = write_submission("gt", "sub", depth=lambda g, key, i: 1.1 * g + 0.5)
 assert run(["score", str(sub), "--gt", "gt", "--out", "r.json", "--html", "r.html"]) == 0
 import json
@@ -56,7 +56,7 @@ print(sorted(m for m in sys.modules if m.split(".")[0] in {HEAVY!r}))
 def test_cube_depth_without_torch_is_one_clear_error(tmp_path):
     code = """
 import numpy as np
-write_synthetic_dataset("gt", frames=2, height=16)
+write_gt_dataset("gt", frames=2, height=16)
 sub = write_submission("gt", "sub", depth=lambda g, key, i: np.ones((6, 8, 8), np.float32))
 print("rc", run(["score", str(sub), "--gt", "gt", "--out", "r.json"]))
 """

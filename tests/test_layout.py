@@ -11,7 +11,7 @@ import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "panosuncg"
 # Parts in pipeline order: a part may import only parts before it (and itself).
-ORDER = ("scenes", "trajectories", "render", "dataset", "models", "scoring", "cli")
+ORDER = ("scenes", "trajectories", "render", "dataset", "models", "scoring", "cli", "testing")
 SHARED = {"", "errors", "fileio", "geometry", "presets", "_mitsuba", "_lazy"}  # low level: no panosuncg part below
 PART_OF = {"preview": "cli", "demo": "cli", "__main__": "cli"}
 # Known back edges, left for the branches that own these files (issue 25).

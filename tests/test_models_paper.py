@@ -181,11 +181,11 @@ def test_relu_dispnet_and_deconv_decoder_keep_the_output_shapes():
 
 
 def test_noisy_pose_gt_at_a_larger_scale_and_validation_curves(tmp_path):
-    from panosuncg.models.synthetic import write_synthetic_dataset
     from panosuncg.models.trainer import Trainer
+    from panosuncg.testing import write_room_dataset
     from panosuncg.trajectories.noise import noisy_poses
 
-    ds = write_synthetic_dataset(tmp_path / "ds", {"train": 1, "val": 1}, frames=5, height=32)
+    ds = write_room_dataset(tmp_path / "ds", {"train": 1, "val": 1}, frames=5, height=32)
     cfg = load_config("tiny", variant="noisy_pose_gt", dataset=str(ds), noise_scale=10.0, max_steps=2, val_every=1,
                       val_items=2, stride=1, pose_warmup_steps=0)
     trainer = Trainer(cfg, tmp_path / "run")

@@ -13,8 +13,9 @@ from panosuncg.cli import cli
 from panosuncg.errors import PanosuncgError
 from panosuncg.models.options import TrainConfig, dump_config, load_config
 from panosuncg.models.predict import chain_poses, load_model, predict_dataset
-from panosuncg.models.synthetic import SyntheticRoomDataset, write_synthetic_dataset
+from panosuncg.models.synthetic import SyntheticRoomDataset
 from panosuncg.models.trainer import Trainer
+from panosuncg.testing import write_room_dataset
 
 torch.set_num_threads(1)
 
@@ -106,7 +107,7 @@ def test_chain_poses_recovers_trajectory():
 
 @pytest.fixture(scope="module")
 def synthetic_dataset(tmp_path_factory):
-    return write_synthetic_dataset(tmp_path_factory.mktemp("ds"), {"train": 1, "test": 2}, frames=5, height=32)
+    return write_room_dataset(tmp_path_factory.mktemp("ds"), {"train": 1, "test": 2}, frames=5, height=32)
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,6 @@ from panosuncg.fileio import linear_to_srgb8, read_depth_exr, read_exr, read_nor
 from panosuncg.geometry.cubemap import equi_to_cube_np, face_rays
 from panosuncg.geometry.equirect import equirect_rays
 from panosuncg.geometry.poses import level_camera_rotation
-from panosuncg.render.mesh import box_room_mitsuba
 from panosuncg.render.renderer import (
     FrameRenderer,
     RenderSettings,
@@ -24,6 +23,7 @@ from panosuncg.render.renderer import (
     write_frame,
 )
 from panosuncg.render.sensors import sensor_to_world
+from panosuncg.testing import box_room_mitsuba
 
 GEO = ("depth", "normal", "semantic", "instance")
 
@@ -217,7 +217,7 @@ def test_guides_average_the_first_hits_at_the_fixed_sub_pixel_positions(room):
     each of the guide offsets; the normal is that triangle's where all the rays of a pixel
     hit the same one; no randomness (two calls agree bit for bit)."""
     from panosuncg.geometry.equirect import angles_to_rays, pixels_to_angles
-    from panosuncg.render.mesh import box_room
+    from panosuncg.testing import box_room
 
     d, labels, twin = room
     parts, _ = box_room()

@@ -18,7 +18,7 @@ from panosuncg.geometry import cube_to_equi_np, equi_to_cube_np, make_pose
 from panosuncg.scoring import Report, image_metrics, leaderboard_markdown, rank, score
 from panosuncg.scoring.metrics import NAMES
 from panosuncg.scoring.pose import ate_errors, lsq_scale, rpe, scale_positions, umeyama_sim3
-from panosuncg.scoring.synthetic import synthetic_poses, write_submission, write_synthetic_dataset
+from panosuncg.testing import synthetic_poses, write_gt_dataset, write_submission
 
 
 def m(values: np.ndarray) -> dict[str, float]:
@@ -245,7 +245,7 @@ def test_umeyama_recovers_a_similarity():
 @pytest.fixture(scope="module")
 def gt_root(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("gt") / "dataset"
-    write_synthetic_dataset(root, splits={"train": 1, "val": 1, "test": 2}, trajectories=2, frames=4, height=16)
+    write_gt_dataset(root, splits={"train": 1, "val": 1, "test": 2}, trajectories=2, frames=4, height=16)
     return root
 
 

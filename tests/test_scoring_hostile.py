@@ -21,7 +21,7 @@ from panosuncg.scoring.html import write_html
 from panosuncg.scoring.problems import Problems
 from panosuncg.scoring.report import Report
 from panosuncg.scoring.submission import META_MAX_BYTES, DirSource
-from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
+from panosuncg.testing import write_gt_dataset, write_submission
 
 KEY = "scene_00001/traj_00"
 H = 8
@@ -30,7 +30,7 @@ H = 8
 @pytest.fixture(scope="module")
 def gt_root(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("gth") / "dataset"
-    write_synthetic_dataset(root, splits={"train": 1, "test": 2}, trajectories=2, frames=3, height=H)
+    write_gt_dataset(root, splits={"train": 1, "test": 2}, trajectories=2, frames=3, height=H)
     return root
 
 
@@ -84,7 +84,7 @@ def test_default_html_shows_no_ground_truth(gt_root, good, tmp_path):
     """The default page's images depend on the submission only: the same submission scored
     against a dataset with other depth pixels gives the same images; no GT or error maps."""
     other = tmp_path / "other"
-    write_synthetic_dataset(other, splits={"train": 1, "test": 2}, trajectories=2, frames=3, height=H, seed=7)
+    write_gt_dataset(other, splits={"train": 1, "test": 2}, trajectories=2, frames=3, height=H, seed=7)
     pages = []
     for gt in (gt_root, other):
         report = score(good, gt)

@@ -5,12 +5,12 @@ import numpy as np
 from panosuncg.scoring import score
 from panosuncg.scoring.html import worst_frames, write_html
 from panosuncg.scoring.reference import write_constant_submission
-from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
+from panosuncg.testing import write_gt_dataset, write_submission
 
 
 def test_worst_frames_finds_the_corrupted_frame_and_page_embeds_it(tmp_path):
     gt = tmp_path / "gt"
-    write_synthetic_dataset(gt, frames=3, height=16)
+    write_gt_dataset(gt, frames=3, height=16)
 
     target = []
 
@@ -32,7 +32,7 @@ def test_worst_frames_finds_the_corrupted_frame_and_page_embeds_it(tmp_path):
 
 def test_constant_reference_is_scored_and_loses_to_the_truth(tmp_path):
     gt = tmp_path / "gt"
-    write_synthetic_dataset(gt, frames=3, height=16)
+    write_gt_dataset(gt, frames=3, height=16)
     const = score(write_constant_submission(gt, tmp_path / "const"), gt)
     perfect = score(write_submission(gt, tmp_path / "perfect"), gt)
     assert perfect.metric("abs_rel") < 1e-6 < const.metric("abs_rel")

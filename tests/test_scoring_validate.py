@@ -14,7 +14,7 @@ import pytest
 
 from panosuncg.errors import PanosuncgError
 from panosuncg.scoring import score
-from panosuncg.scoring.synthetic import write_submission, write_synthetic_dataset
+from panosuncg.testing import write_gt_dataset, write_submission
 
 KEY = "scene_00001/traj_00"  # test split of the fixture: scene_00001, scene_00002 (train: scene_00000)
 H, W = 8, 16
@@ -23,7 +23,7 @@ H, W = 8, 16
 @pytest.fixture(scope="module")
 def gt_root(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("gtv") / "dataset"
-    write_synthetic_dataset(root, splits={"train": 1, "test": 2}, trajectories=2, frames=3, height=H)
+    write_gt_dataset(root, splits={"train": 1, "test": 2}, trajectories=2, frames=3, height=H)
     return root
 
 

@@ -13,8 +13,9 @@ import pytest
 import trimesh
 
 from panosuncg import scenes
-from panosuncg.render.mesh import box_room_mitsuba, trimesh_to_mitsuba
+from panosuncg.render.mesh import trimesh_to_mitsuba
 from panosuncg.render.surfaces import intersect, surface_table, to_device
+from panosuncg.testing import box_room_mitsuba
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
 FIELDS = ("t", "p", "n", "uv", "dp_du", "dp_dv", "wi", "prim_index", "time")

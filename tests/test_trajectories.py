@@ -16,6 +16,7 @@ from trimesh.ray.ray_triangle import RayMeshIntersector
 from panosuncg.cli import main
 from panosuncg.errors import PanosuncgError
 from panosuncg.geometry.poses import read_tum
+from panosuncg.testing import box_rooms
 from panosuncg.trajectories import (
     TrajectoryConfig,
     load_trajectory,
@@ -29,7 +30,6 @@ from panosuncg.trajectories import (
 from panosuncg.trajectories.noise import ACCEL_BIAS, GYRO_BIAS, bias_vectors
 from panosuncg.trajectories.orientation import poses_from_angles
 from panosuncg.trajectories.planner import turn_angles
-from panosuncg.trajectories.testing import box_rooms
 from panosuncg.trajectories.waypoints import from_waypoints
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "trajectories"

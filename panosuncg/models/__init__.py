@@ -5,7 +5,7 @@
 - :mod:`~panosuncg.models.options`: :class:`TrainConfig` and the packaged configs;
 - :mod:`~panosuncg.models.trainer`: ``panosuncg train``; :mod:`~panosuncg.models.predict`:
   the shipped weights and a submission from a dataset;
-- :mod:`~panosuncg.models.synthetic`: a synthetic room dataset for fast tests.
+- :mod:`~panosuncg.models.synthetic`: analytic box rooms, the trainer's synthetic dataset.
 
 Names are loaded on first use, so importing the package does not load torch.
 """

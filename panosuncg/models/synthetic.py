@@ -1,17 +1,15 @@
-"""Analytic textured box rooms: a tiny 360-degree video dataset for tests and demos.
+"""Analytic textured box rooms: a tiny 360-degree video dataset (the trainer's
+``dataset = "synthetic"``, tests and demos).
 
 A camera moves a few centimetres per frame inside an axis-aligned box (world z up);
 depth is the exact range to the walls along each pixel ray and RGB is a smooth
 procedural texture of the 3-D hit point, so a correctly warped pair matches exactly
 up to interpolation (a convex room has no occlusions). Items have the format of
-:class:`panosuncg.dataset.PanoSequenceDataset`; :func:`write_synthetic_dataset` writes the
-same rooms in the SPEC section 5 layout (RGB, depth, poses) for prediction and scoring.
+:class:`panosuncg.dataset.PanoSequenceDataset`; :func:`panosuncg.testing.write_room_dataset`
+writes the same rooms in the SPEC section 5 layout (RGB, depth, poses) for prediction and scoring.
 """
 
 from __future__ import annotations
-
-import os
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -25,7 +23,6 @@ from panosuncg.geometry import (
     level_camera_rotation,
     make_pose,
     pose_vec_to_matrix,
-    write_tum,
 )
 
 SPLITS = ("train", "val", "test")
@@ -143,45 +140,3 @@ def _pose_noise(seed: int):
         return pose_vec_to_matrix(vec)
 
     return noise
-
-
-def write_synthetic_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | None = None, frames: int = 8, height: int = 32, seed: int = 0, fps: float = 5.0) -> Path:
-    """Write box rooms as a built dataset (SPEC section 5: rgb, depth, poses, schema-1 manifest).
-
-    Args:
-        n_scenes: rooms per split, default ``{"train": 2, "val": 1, "test": 1}``.
-    Returns:
-        The dataset root, readable by :class:`panosuncg.dataset.PanoSequenceDataset` and the scorer.
-    """
-    from panosuncg.dataset.manifest import make_manifest
-    from panosuncg.fileio import sha256_file, write_depth_exr, write_json, write_png
-    from panosuncg.trajectories.noise import noise_model, noise_seed, noisy_poses
-
-    root = Path(root)
-    n_scenes = n_scenes or {"train": 2, "val": 1, "test": 1}
-    splits: dict[str, list[str]] = {}
-    scenes: dict[str, dict] = {}
-    trajs: dict[str, dict] = {}
-    for split in SPLITS:
-        ds = SyntheticRoomDataset(n_scenes.get(split, 0), frames, 1, height, "equirect", seed, split)
-        splits[split] = ds.scenes
-        for scene, room in zip(ds.scenes, ds.rooms, strict=True):
-            tdir = root / scene / "traj_00"
-            for f in range(frames):
-                rgb, depth = render_frame(room, f, "equi", height)
-                write_png(tdir / "rgb" / f"{f:06d}.png", np.round(rgb.permute(1, 2, 0).numpy() * 255).astype(np.uint8))
-                write_depth_exr(tdir / "depth" / f"{f:06d}.exr", depth[0].numpy())
-            stamps = np.arange(frames) / fps
-            write_tum(tdir / "poses.txt", stamps, room.T_wc)
-            nseed = noise_seed(seed, len(trajs))
-            write_tum(tdir / "poses_noisy.txt", stamps, noisy_poses(room.T_wc, stamps, nseed))  # SPEC section 7
-            write_json(tdir / "trajectory.json", {"fps": fps, "source": "panosuncg.models.synthetic", "noise_model": noise_model(nseed, 1.0)})
-            scenes[scene] = {"seed": seed, "split": split, "trajectories": ["traj_00"]}
-            trajs[f"{scene}/traj_00"] = {"frames": frames, "height": height, "width": 2 * height, "camera": "equirect"}
-        (root / "splits").mkdir(parents=True, exist_ok=True)
-        (root / "splits" / f"{split}.txt").write_text("".join(s + "\n" for s in ds.scenes))
-    files = {p.relative_to(root).as_posix(): sha256_file(p) for p in sorted(root.rglob("*")) if p.is_file() and p.name != "dataset.json"}
-    config = {"generator": "panosuncg.models.synthetic", "frames": frames, "height": height, "seed": seed}
-    manifest = make_manifest(config, {}, [{"id": 0, "name": "unknown"}], splits, scenes, trajs, ["rgb", "depth"], files)
-    write_json(root / "dataset.json", manifest)
-    return root

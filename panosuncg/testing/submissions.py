@@ -1,6 +1,8 @@
 """Synthetic ground truth and submissions in the SPEC layouts, for tests and benchmarks.
 
-The depth is a smooth, seeded, per-frame-varying range field with a few invalid
+Needs only the base (scoring) install: numpy and OpenEXR, no torch, Mitsuba or trimesh.
+:func:`write_gt_dataset` writes ground truth, :func:`write_submission` a submission made
+from it (SPEC section 6). The depth is a smooth, seeded, per-frame-varying range field with a few invalid
 pixels (0, and beyond 10 m); poses are a smooth seeded walk with yaw turns. Not a
 render: only the files the scorer reads (``dataset.json``, ``depth/*.exr``,
 ``poses.txt``) are written.
@@ -41,7 +43,7 @@ def synthetic_poses(frames: int, seed: int) -> np.ndarray:
     return make_pose(level_camera_rotation(yaw), np.cumsum(step, 0) + [0.0, 0.0, 1.5])
 
 
-def write_synthetic_dataset(
+def write_gt_dataset(
     root: str | os.PathLike,
     *,
     splits: dict[str, int] | None = None,
@@ -57,7 +59,9 @@ def write_synthetic_dataset(
     Args:
         splits: scenes per split, default ``{"train": 1, "val": 0, "test": 2}``; scene
             ids are numbered across splits in train, val, test order.
-        trajectories, frames: per scene and per trajectory. height: W = 2 * height.
+        trajectories, frames: per scene and per trajectory. height: H; equirect W = 2H.
+        seed: base seed (depth from :func:`synthetic_depth`, poses from :func:`synthetic_poses`).
+        hash_files: list the sha256 of every file in the manifest. workers: writer threads.
     """
     from panosuncg.geometry import write_tum
 
@@ -103,12 +107,17 @@ def write_submission(
     with_poses: bool = True,
     workers: int = 1,
 ) -> Path:
-    """Write a submission directory from the ground truth, transformed.
+    """Write a submission directory (SPEC section 6) from the ground truth, transformed.
 
     Args:
+        gt_root: a dataset root (e.g. :func:`write_gt_dataset`'s); ``split`` selects its
+            trajectories. out: the submission directory. method, depth_scale: ``meta.json``.
         depth: ``f(gt [H, W], key, index) -> array`` saved as ``.npy``; the default is
             the ground truth with its invalid pixels set to 1 m (a perfect prediction).
         poses: ``f(T_wc [N, 4, 4], key) -> T_wc`` written as ``poses.txt``; default identity.
+        with_depth, with_poses: write that part. workers: writer threads.
+    Returns:
+        ``out`` as a Path.
     """
     from panosuncg.geometry import write_tum
     from panosuncg.scoring.gt import load_ground_truth

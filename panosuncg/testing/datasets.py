@@ -1,13 +1,17 @@
-"""Tiny datasets in the SPEC section 5 layout, rendered with Mitsuba, for the data tests.
+"""Small datasets in the SPEC section 5 layout, for tests, benchmarks and demos.
 
-:func:`write_tiny_dataset` renders box rooms whose walls, floor, ceiling and boxes
-carry random-colour block textures (so photometric warps are informative) through
-the renderer's equirect sensor (:class:`panosuncg.render.renderer.FrameRenderer`):
-path-traced RGB with OIDN, and one ray per pixel centre for depth, normals and labels.
-The manifest follows :mod:`panosuncg.dataset.manifest` (schema 1).
+- :func:`write_tiny_dataset`: rendered with Mitsuba (:class:`panosuncg.render.renderer.FrameRenderer`,
+  equirect or cubemap): three :func:`~panosuncg.testing.rooms.textured_box_room` scenes, four
+  trajectories of short straight walks with a slow turn, path-traced RGB with OIDN and one
+  ray per pixel centre for depth, normals and labels; schema-1 manifest
+  (:mod:`panosuncg.dataset.manifest`). :func:`shared_tiny_dataset` builds it once per test
+  run, shared by the pytest-xdist workers through a file lock; tests must not modify it (copy
+  it first: :func:`copy_dataset`; after a deliberate edit, :func:`rehash`).
+- :func:`write_room_dataset`: the analytic rooms of :mod:`panosuncg.models.synthetic` (exact
+  range depth, procedural RGB, no Mitsuba), with RGB, depth, poses and noisy poses.
 
-:func:`shared_tiny_dataset` builds it once per test run, shared by the pytest-xdist
-workers through a file lock. Tests must not modify it: copy it first (:func:`copy_dataset`).
+The ground truth and submissions of the scorer (depth and poses only) are in
+:mod:`panosuncg.testing.submissions`.
 """
 
 from __future__ import annotations
@@ -17,10 +21,10 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 from panosuncg.fileio import sha256_file, write_json, write_text
 from panosuncg.geometry import level_camera_rotation, make_pose, write_tum
+from panosuncg.testing.rooms import ROOM, textured_box_room
 
 FIXTURE_VERSION = 2
 CLASSES = [
@@ -32,68 +36,9 @@ CLASSES = [
     {"id": 24, "name": "box"},
 ]
 MODALITIES = ["rgb", "depth", "normal", "semantic", "instance"]
-ROOM = (6.0, 4.0, 2.8)
 FPS = 10.0
 # scene id, split, number of trajectories
 SCENES = (("scene_00000", "train", 2), ("scene_00001", "val", 1), ("scene_00002", "test", 1))
-
-
-def _block_texture(rng: np.random.Generator, blocks: int = 12, px: int = 8) -> np.ndarray:
-    """Random-colour square blocks, float32 [blocks*px, blocks*px, 3] reflectance."""
-    b = rng.uniform(0.1, 0.9, (blocks, blocks, 3)).astype(np.float32)
-    return np.repeat(np.repeat(b, px, 0), px, 1)
-
-
-def _rectangle(mi, c0, c1, c3):
-    """to_world of Mitsuba's rectangle ([-1, 1]^2, normal +z) onto the parallelogram c0, c1, c3."""
-    c0, c1, c3 = (np.asarray(c, float) for c in (c0, c1, c3))
-    a, b = (c1 - c0) / 2, (c3 - c0) / 2
-    n = np.cross(a, b)
-    M = np.eye(4)
-    M[:3, 0], M[:3, 1], M[:3, 2], M[:3, 3] = a, b, n / np.linalg.norm(n), c0 + a + b
-    return mi.ScalarTransform4f(M.tolist())
-
-
-def _scene(mi, seed: int) -> tuple[dict, dict[str, tuple[int, int]], trimesh.Scene]:
-    """A textured box room: (Mitsuba scene dict, shape labels, glTF-ready trimesh scene)."""
-    rng = np.random.default_rng(seed)
-    sx, sy, sz = ROOM
-
-    def bsdf():
-        return {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": mi.Bitmap(_block_texture(rng)), "raw": True}}
-
-    d: dict = {"type": "scene"}
-    labels: dict[str, tuple[int, int]] = {}
-    surfaces = [  # (key, semantic, corners c0, c1, c3 with the normal facing into the room)
-        ("obj00001_002_0", 2, (0, 0, 0), (sx, 0, 0), (0, sy, 0)),
-        ("obj00002_003_0", 3, (0, 0, sz), (0, sy, sz), (sx, 0, sz)),
-        ("obj00003_001_0", 1, (0, 0, 0), (0, 0, sz), (sx, 0, 0)),
-        ("obj00003_001_1", 1, (sx, 0, 0), (sx, 0, sz), (sx, sy, 0)),
-        ("obj00003_001_2", 1, (sx, sy, 0), (sx, sy, sz), (0, sy, 0)),
-        ("obj00003_001_3", 1, (0, sy, 0), (0, sy, sz), (0, 0, 0)),
-    ]
-    meshes = []
-    for key, sem, c0, c1, c3 in surfaces:
-        d[key] = {"type": "rectangle", "to_world": _rectangle(mi, c0, c1, c3), "bsdf": bsdf()}
-        labels[key] = (sem, int(key[3:8]))
-        c0, c1, c3 = (np.asarray(c, float) for c in (c0, c1, c3))
-        meshes.append(trimesh.Trimesh([c0, c1, c1 + c3 - c0, c3], [[0, 1, 2], [0, 2, 3]]))
-    for i in range(3):  # boxes along the long walls, clear of the camera paths (y ~ 2)
-        ext = rng.uniform([0.4, 0.4, 0.4], [1.0, 0.7, 1.6])
-        y = ext[1] / 2 + 0.05 if i % 2 == 0 else sy - ext[1] / 2 - 0.05
-        centre = np.array([1.0 + 2.0 * i + rng.uniform(-0.3, 0.3), y, ext[2] / 2])
-        key = f"obj{10 + i:05d}_024_0"
-        d[key] = {"type": "cube", "to_world": mi.ScalarTransform4f().translate(centre.tolist()).scale((ext / 2).tolist()), "bsdf": bsdf()}
-        labels[key] = (24, 10 + i)
-        meshes.append(trimesh.creation.box(extents=ext, transform=trimesh.transformations.translation_matrix(centre)))
-    key = "obj00020_006_0"
-    lamp = [(sx / 2 - 0.3, sy / 2 - 0.3, sz - 0.01), (sx / 2 - 0.3, sy / 2 + 0.3, sz - 0.01), (sx / 2 + 0.3, sy / 2 - 0.3, sz - 0.01)]
-    d[key] = {"type": "rectangle", "to_world": _rectangle(mi, *lamp),
-              "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [14.0, 13.0, 12.0]}}}
-    labels[key] = (6, 20)
-    glb = trimesh.Scene(meshes)
-    glb.apply_transform(np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], float))  # z-up -> glTF y-up
-    return d, labels, glb
 
 
 def _poses(seed: int, frames: int) -> np.ndarray:
@@ -121,10 +66,12 @@ def _noisy(T_wc: np.ndarray, seed: int) -> np.ndarray:
 
 def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 6, spp: int = 8,
                        camera: str = "equirect") -> Path:
-    """Render a complete tiny dataset (3 scenes, 4 trajectories) into ``root``.
+    """Render a complete tiny dataset (3 scenes: train, val, test; 4 trajectories) into ``root``.
 
-    ``camera="cubemap"`` writes the renderer's 6-face strips (``height/2 x 3*height``).
-
+    Args:
+        height: equirect height H in pixels (frames 2H x H); ``camera="cubemap"`` writes the
+            renderer's 6-face strips (``H/2 x 3H``).
+        frames: frames per trajectory (10 fps, 0.1 m apart). spp: RGB samples per pixel.
     Returns:
         ``root`` as a Path, holding dataset.json, splits/, scenes/ and the frames.
     """
@@ -139,8 +86,8 @@ def write_tiny_dataset(root: str | os.PathLike, height: int = 64, frames: int = 
     scenes, trajectories = {}, {}
     for s, (scene, split, ntraj) in enumerate(SCENES):
         splits[split].append(scene)
-        scene_dict, labels, glb = _scene(mi, seed=s)
-        write_json(root / "scenes" / scene / "scene.json", {"generator": "tests.data_fixtures", "version": FIXTURE_VERSION, "seed": s, "room": ROOM})
+        scene_dict, labels, glb = textured_box_room(mi, seed=s)
+        write_json(root / "scenes" / scene / "scene.json", {"generator": "panosuncg.testing", "version": FIXTURE_VERSION, "seed": s, "room": ROOM})
         (root / "scenes" / scene / "scene.glb").write_bytes(glb.export(file_type="glb"))
         renderer = FrameRenderer(scene_dict, labels, settings)
         names = [f"traj_{k:02d}" for k in range(ntraj)]
@@ -190,20 +137,17 @@ def rehash(root: str | os.PathLike) -> None:
     write_manifest(root, manifest)
 
 
-def copy_dataset(src: Path, dst: Path) -> Path:
-    """A writable copy of a fixture dataset."""
+def copy_dataset(src: str | os.PathLike, dst: str | os.PathLike) -> Path:
+    """A writable copy of a fixture dataset at ``dst`` (which must not exist); returns it."""
     shutil.copytree(src, dst)
-    return dst
+    return Path(dst)
 
 
 def shared_tiny_dataset(tmp_path_factory, worker_id: str) -> Path:
     """Build the tiny dataset once per test run (64 x 128, 4 trajectories of 6 frames).
 
-    Wrap it in each test module as a session fixture::
-
-        @pytest.fixture(scope="session")
-        def tiny_dataset(tmp_path_factory, worker_id):
-            return shared_tiny_dataset(tmp_path_factory, worker_id)
+    ``tests/conftest.py`` wraps it as the session fixture ``tiny_dataset``; ``worker_id`` is
+    pytest-xdist's (``"master"`` without it). Returns the read-only dataset root.
     """
     from filelock import FileLock
 
@@ -219,3 +163,51 @@ def shared_tiny_dataset(tmp_path_factory, worker_id: str) -> Path:
             write_tiny_dataset(tmp)
             os.replace(tmp, path)
     return path
+
+
+def write_room_dataset(root: str | os.PathLike, n_scenes: dict[str, int] | None = None, frames: int = 8, height: int = 32, seed: int = 0, fps: float = 5.0) -> Path:
+    """Write analytic box rooms (:class:`panosuncg.models.synthetic.Room`) as a built dataset.
+
+    SPEC section 5 layout with rgb (uint8 PNG), depth (float32 range EXR, metres),
+    ``poses.txt``, ``poses_noisy.txt`` (SPEC section 7 noise) and a schema-1 manifest; one
+    trajectory ``traj_00`` per room, equirect frames 2H x H.
+
+    Args:
+        n_scenes: rooms per split, default ``{"train": 2, "val": 1, "test": 1}``.
+        frames: frames per trajectory. height: H in pixels. seed: base seed. fps: stamp rate.
+    Returns:
+        The dataset root, readable by :class:`panosuncg.dataset.PanoSequenceDataset` and the scorer.
+    """
+    from panosuncg.dataset.manifest import make_manifest
+    from panosuncg.fileio import write_depth_exr, write_png
+    from panosuncg.models.synthetic import SPLITS, SyntheticRoomDataset, render_frame
+    from panosuncg.trajectories.noise import noise_model, noise_seed, noisy_poses
+
+    root = Path(root)
+    n_scenes = n_scenes or {"train": 2, "val": 1, "test": 1}
+    splits: dict[str, list[str]] = {}
+    scenes: dict[str, dict] = {}
+    trajs: dict[str, dict] = {}
+    for split in SPLITS:
+        ds = SyntheticRoomDataset(n_scenes.get(split, 0), frames, 1, height, "equirect", seed, split)
+        splits[split] = ds.scenes
+        for scene, room in zip(ds.scenes, ds.rooms, strict=True):
+            tdir = root / scene / "traj_00"
+            for f in range(frames):
+                rgb, depth = render_frame(room, f, "equi", height)
+                write_png(tdir / "rgb" / f"{f:06d}.png", np.round(rgb.permute(1, 2, 0).numpy() * 255).astype(np.uint8))
+                write_depth_exr(tdir / "depth" / f"{f:06d}.exr", depth[0].numpy())
+            stamps = np.arange(frames) / fps
+            write_tum(tdir / "poses.txt", stamps, room.T_wc)
+            nseed = noise_seed(seed, len(trajs))
+            write_tum(tdir / "poses_noisy.txt", stamps, noisy_poses(room.T_wc, stamps, nseed))  # SPEC section 7
+            write_json(tdir / "trajectory.json", {"fps": fps, "source": "panosuncg.testing", "noise_model": noise_model(nseed, 1.0)})
+            scenes[scene] = {"seed": seed, "split": split, "trajectories": ["traj_00"]}
+            trajs[f"{scene}/traj_00"] = {"frames": frames, "height": height, "width": 2 * height, "camera": "equirect"}
+        (root / "splits").mkdir(parents=True, exist_ok=True)
+        (root / "splits" / f"{split}.txt").write_text("".join(s + "\n" for s in ds.scenes))
+    files = {p.relative_to(root).as_posix(): sha256_file(p) for p in sorted(root.rglob("*")) if p.is_file() and p.name != "dataset.json"}
+    config = {"generator": "panosuncg.testing", "frames": frames, "height": height, "seed": seed}
+    manifest = make_manifest(config, {}, [{"id": 0, "name": "unknown"}], splits, scenes, trajs, ["rgb", "depth"], files)
+    write_json(root / "dataset.json", manifest)
+    return root
