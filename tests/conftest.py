@@ -1,4 +1,5 @@
-"""Shared fixtures: a session-scoped tiny rendered dataset, the Mitsuba module with its
+"""Shared fixtures, built with the test kit :mod:`panosuncg.testing`: a session-scoped tiny
+rendered dataset, the labelled box room as a Mitsuba scene, the Mitsuba module with its
 variant chosen, and the torch devices to run on (the CPU, and CUDA when present)."""
 
 from __future__ import annotations
@@ -23,6 +24,15 @@ def mi():
     from panosuncg._mitsuba import mitsuba
 
     return mitsuba()
+
+
+@pytest.fixture(scope="module")
+def box_room_scene(mi):
+    """``(scene_dict, shape_labels, twin_mesh)`` of :func:`panosuncg.testing.box_room_mitsuba`
+    (6 x 4 x 2.8 m, three labelled boxes, a ceiling light), loaded once per test module."""
+    from panosuncg.testing import box_room_mitsuba
+
+    return box_room_mitsuba(mi)
 
 
 def _devices() -> list[str]:

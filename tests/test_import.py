@@ -21,20 +21,10 @@ from panosuncg.scenes.classes import CLASS_ID
 from panosuncg.scenes.geom import box
 from panosuncg.scenes.importer import label_from_name, save_imported
 from panosuncg.scenes.meshfile import normalise_obj
+from panosuncg.testing import closed_room
 
 CORNELL = Path(__file__).parent / "assets" / "cornell" / "CornellBox-Original.obj"
 WORLD_TO_YUP = np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])  # world (x, y, z) -> glTF/OBJ (x, z, -y)
-
-
-def room_mesh(w: float = 4.0, d: float = 3.0, h: float = 2.5, x0: float = 0.0, bed: bool = True) -> trimesh.Trimesh:
-    """A closed box room (metres, z up) of ``w`` x ``d`` x ``h`` inside, walls 0.1 m, with a bed."""
-    t = 0.1
-    parts = [box((x0 - t, -t, -t), (x0 + w + t, d + t, 0)), box((x0 - t, -t, h), (x0 + w + t, d + t, h + t)),
-             box((x0 - t, -t, 0), (x0, d + t, h)), box((x0 + w, -t, 0), (x0 + w + t, d + t, h)),
-             box((x0, -t, 0), (x0 + w, 0, h)), box((x0, d, 0), (x0 + w, d + t, h))]
-    if bed:
-        parts.append(box((x0 + 0.1, 0.1, 0), (x0 + 0.9, 1.9, 0.5)))
-    return trimesh.util.concatenate([trimesh.Trimesh(*p) for p in parts])
 
 
 def test_normalise_obj_relative_indices_and_tabs():
@@ -90,7 +80,7 @@ def test_imported_folder_is_self_contained(tmp_path):
 def test_up_axis_detected_and_a_wrong_one_warned(tmp_path, up):
     from panosuncg.scenes.orient import rotation
 
-    m = room_mesh()
+    m = closed_room()
     m.vertices = m.vertices @ rotation(up)  # world -> a file whose up is ``up``
     m.export(tmp_path / "room.ply")
     notes: list[str] = []
@@ -109,7 +99,7 @@ def test_up_axis_detected_and_a_wrong_one_warned(tmp_path, up):
 
 @pytest.mark.parametrize(("factor", "unit"), [(100.0, "cm"), (1000.0, "mm")])
 def test_units_detected_from_storey_height_and_scale_overrides(tmp_path, factor, unit):
-    m = room_mesh()
+    m = closed_room()
     m.vertices = m.vertices * factor
     m.export(tmp_path / "room.ply")
     scene = import_mesh(tmp_path / "room.ply")
@@ -121,7 +111,7 @@ def test_units_detected_from_storey_height_and_scale_overrides(tmp_path, factor,
 
 def test_floor_with_a_ceiling_above_is_chosen_over_a_big_ground_plane(tmp_path):
     ground = trimesh.Trimesh(*box((-20, -20, -1.5), (20, 20, -1.4)))  # 1600 m2 below the building
-    trimesh.util.concatenate([room_mesh(), ground]).export(tmp_path / "site.ply")
+    trimesh.util.concatenate([closed_room(), ground]).export(tmp_path / "site.ply")
     notes: list[str] = []
     scene = import_mesh(tmp_path / "site.ply", log=notes.append)
     assert scene.meta["import"]["floor_height"] == pytest.approx(0.0, abs=0.011)
@@ -133,7 +123,7 @@ def test_floor_with_a_ceiling_above_is_chosen_over_a_big_ground_plane(tmp_path):
 def test_lights_added_only_where_a_room_has_none_and_a_small_room_is_exposed(tmp_path):
     from panosuncg.scenes.preview import render_view
 
-    two = trimesh.util.concatenate([room_mesh(2.0, 2.0, 2.5), room_mesh(3.0, 3.0, 2.5, x0=4.0, bed=False)])
+    two = trimesh.util.concatenate([closed_room(2.0, 2.0, 2.5), closed_room(3.0, 3.0, 2.5, x0=4.0, bed=False)])
     lamp = trimesh.Trimesh(*box((5.2, 1.2, 2.45), (5.8, 1.8, 2.49)))
     lamp.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(emissiveFactor=[1, 1, 1]))
     ts = trimesh.Scene()
@@ -160,7 +150,7 @@ def test_lights_added_only_where_a_room_has_none_and_a_small_room_is_exposed(tmp
 def test_sky_light_reaches_mitsuba(tmp_path):
     from panosuncg.scenes import to_mitsuba
 
-    room_mesh().export(tmp_path / "room.ply")
+    closed_room().export(tmp_path / "room.ply")
     scene = import_mesh(tmp_path / "room.ply", sky=0.5)
     d = to_mitsuba(scene)
     assert d["outside_env"]["radiance"]["value"] == pytest.approx([0.45, 0.5, 0.575])
@@ -168,7 +158,7 @@ def test_sky_light_reaches_mitsuba(tmp_path):
 
 
 def test_nan_vertices_are_reported(tmp_path):
-    m = room_mesh()
+    m = closed_room()
     v = m.vertices.copy()
     v[m.faces[-3:, 0]] = np.nan  # corners of the bed
     trimesh.Trimesh(v, m.faces, process=False).export(tmp_path / "nan.ply")
@@ -204,7 +194,7 @@ def test_planner_in_a_small_room_names_the_binding_limit_and_its_suggestion_work
 
     from panosuncg.trajectories import Planner, TrajectoryConfig
 
-    room_mesh(2.0, 2.0, 2.5, bed=False).export(tmp_path / "small.ply")
+    closed_room(2.0, 2.0, 2.5, bed=False).export(tmp_path / "small.ply")
     mesh = import_mesh(tmp_path / "small.ply").mesh()
     with pytest.raises(PanosuncgError, match=r"\(min_frames - 1\) x speed / fps = 9 x 0.5 / 5 = 0.90 m") as err:
         Planner(mesh, TrajectoryConfig()).plan(1, 0)
@@ -248,7 +238,7 @@ def test_big_mesh_is_planned_on_a_simplified_copy_with_its_error_added(tmp_path,
 def test_gltf_alpha_mask_is_cut_out_for_every_pass(tmp_path, mode):
     from PIL import Image
 
-    room = room_mesh(bed=False)
+    room = closed_room(bed=False)
     rgba = np.full((16, 16, 4), 255, np.uint8)
     rgba[:, :8, 3] = 0  # the left half of the leaf texture is transparent
     mat = trimesh.visual.material.PBRMaterial(baseColorTexture=Image.fromarray(rgba), alphaMode=mode, alphaCutoff=0.5)
@@ -280,7 +270,7 @@ def test_gltf_alpha_mask_is_cut_out_for_every_pass(tmp_path, mode):
 def test_import_refuses_past_the_triangle_limit_with_a_hint(tmp_path, monkeypatch):
     from panosuncg.scenes import importer
 
-    room_mesh().export(tmp_path / "room.ply")
+    closed_room().export(tmp_path / "room.ply")
     monkeypatch.setattr(importer, "MAX_TRIANGLES", 50)
     with pytest.raises(PanosuncgError, match=r"84 triangles exceed the import limit of 50.*decimate"):
         import_mesh(tmp_path / "room.ply")

@@ -23,14 +23,8 @@ from panosuncg.render.renderer import (
     write_frame,
 )
 from panosuncg.render.sensors import sensor_to_world
-from panosuncg.testing import box_room_mitsuba
 
 GEO = ("depth", "normal", "semantic", "instance")
-
-
-@pytest.fixture(scope="module")
-def room(mi):
-    return box_room_mitsuba(mi)
 
 
 def pose(R: np.ndarray, t) -> np.ndarray:
@@ -71,11 +65,11 @@ def test_sensor_to_world_validates():
     np.testing.assert_array_equal(sensor_to_world(T), T)
 
 
-def test_level_camera_axes_follow_spec(room):
+def test_level_camera_axes_follow_spec(box_room_scene):
     """Level camera at (3, 2, 1.4) looking along world +x in a 6 x 4 x 2.8 m room:
     image centre sees the x = 6 wall, the right quarter (camera +x = world -y) the y = 0
     wall, the left quarter the y = 4 wall, the top row the ceiling, the bottom the floor."""
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=64, modalities=GEO))
     R = level_camera_rotation(0.0)
     np.testing.assert_allclose(R, np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]]), atol=1e-12)
@@ -94,9 +88,9 @@ def test_level_camera_axes_follow_spec(room):
 
 
 @pytest.mark.parametrize("camera", ["equirect", "cubemap"])
-def test_pixel_centre_rays_match_spec(room, camera, mi):
+def test_pixel_centre_rays_match_spec(box_room_scene, camera, mi):
     """The plugin's directions at pixel centres equal the geometry module's SPEC rays."""
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=32, camera=camera, modalities=GEO))
     got = np.asarray(r.sensor.local_directions(r._pixel_centres)).T
     fh, fw = r.settings.film_size
@@ -116,9 +110,9 @@ def test_pixel_centre_rays_match_spec(room, camera, mi):
         np.testing.assert_allclose(np.asarray(ray.d), ref, atol=2e-6)
 
 
-def test_geometry_passes_match_embree(room):
+def test_geometry_passes_match_embree(box_room_scene):
     """Depth within 1 mm on >= 99.9 % of pixels, normals within 1 degree, labels = hit triangle's."""
-    d, labels, mesh = room
+    d, labels, mesh = box_room_scene
     H = 64
     r = FrameRenderer(d, labels, RenderSettings(height=H, modalities=GEO))
     dirs = equirect_rays(H, dtype=torch.float64).numpy()
@@ -140,10 +134,10 @@ def test_geometry_passes_match_embree(room):
             assert np.mean(geo[key].reshape(-1)[hit] == lab) >= 0.999
 
 
-def test_cubemap_matches_converted_equirect(room):
+def test_cubemap_matches_converted_equirect(box_room_scene):
     """A native cubemap render agrees with equi_to_cube of an equirect render (depth within 1 %
     away from depth edges), and labels agree the same way."""
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     T = random_poses(1, seed=7)[0]
     equi = FrameRenderer(d, labels, RenderSettings(height=256, modalities=GEO)).geometry(T)
     cube = FrameRenderer(d, labels, RenderSettings(height=96, camera="cubemap", modalities=GEO)).geometry(T)
@@ -170,11 +164,11 @@ def test_cubemap_matches_converted_equirect(room):
 
 
 @pytest.mark.parametrize("freeze", [True, False])
-def test_frames_after_the_first_reuse_kernels(room, freeze):
+def test_frames_after_the_first_reuse_kernels(box_room_scene, freeze):
     """Later frames neither recompile (kernel cache hits) nor, when frozen, re-trace."""
     import drjit as dr
 
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=32, spp=4), freeze=freeze)
     poses = random_poses(6, seed=3)
     for i in range(3):
@@ -197,8 +191,8 @@ def test_frames_after_the_first_reuse_kernels(room, freeze):
     assert jit or freeze
 
 
-def test_rgb_denoised_is_closer_to_reference_and_deterministic(room):
-    d, labels, _ = room
+def test_rgb_denoised_is_closer_to_reference_and_deterministic(box_room_scene):
+    d, labels, _ = box_room_scene
     T = pose(level_camera_rotation(0.4), [2.5, 2.0, 1.5])
     ref = FrameRenderer(d, labels, RenderSettings(height=32, spp=256, denoise=False, modalities=("rgb",))).rgb(T, 1)
     noisy = FrameRenderer(d, labels, RenderSettings(height=32, spp=4, denoise=False, modalities=("rgb",))).rgb(T, 2)
@@ -212,14 +206,14 @@ def test_rgb_denoised_is_closer_to_reference_and_deterministic(room):
     np.testing.assert_array_equal(den_r.rgb(T, 2), den)  # same seed, same image (llvm)
 
 
-def test_guides_average_the_first_hits_at_the_fixed_sub_pixel_positions(room):
+def test_guides_average_the_first_hits_at_the_fixed_sub_pixel_positions(box_room_scene):
     """Albedo guides = mean reflectance of the triangles an independent Embree cast hits at
     each of the guide offsets; the normal is that triangle's where all the rays of a pixel
     hit the same one; no randomness (two calls agree bit for bit)."""
     from panosuncg.geometry.equirect import angles_to_rays, pixels_to_angles
     from panosuncg.testing import box_room
 
-    d, labels, twin = room
+    d, labels, twin = box_room_scene
     parts, _ = box_room()
     colour = np.concatenate([np.tile(col, (len(m.faces), 1)) for m, col, _ in parts.values()])
     lamp = np.concatenate([np.full(len(m.faces), e is not None) for m, _, e in parts.values()])
@@ -251,8 +245,8 @@ def test_guides_average_the_first_hits_at_the_fixed_sub_pixel_positions(room):
 
 
 @pytest.mark.parametrize("camera", ["equirect", "cubemap"])
-def test_write_frame_layout_and_dtypes(room, tmp_path, camera):
-    d, labels, _ = room
+def test_write_frame_layout_and_dtypes(box_room_scene, tmp_path, camera):
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=32, camera=camera, spp=2, rgb_exr=True))
     frame = r.render(random_poses(1, seed=5)[0], seed=0)
     paths = write_frame(tmp_path, 3, frame, cubemap=camera == "cubemap")
@@ -275,10 +269,10 @@ def test_write_frame_layout_and_dtypes(room, tmp_path, camera):
     assert not list(tmp_path.rglob(".*"))  # no temporary files left
 
 
-def test_srgb8_kernel_follows_the_srgb_curve(room):
+def test_srgb8_kernel_follows_the_srgb_curve(box_room_scene):
     """The renderer's Dr.Jit sRGB encoder agrees with the numpy reference (float32 pow
     implementations may differ by one level exactly at a rounding boundary)."""
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=16, spp=1, denoise=False, modalities=("rgb",)))
     x = np.concatenate([np.linspace(-0.5, 1.5, 3000), np.geomspace(1e-7, 1.0, 3000)]).astype(np.float32)
     for a in (x.reshape(-1, 4, 3), x[::-1].reshape(-1, 2, 3)):
@@ -288,11 +282,11 @@ def test_srgb8_kernel_follows_the_srgb_curve(room):
     assert r.srgb8(np.array([[[-1.0, 0.0, 2.0]]], np.float32)).tolist() == [[[0, 0, 255]]]
 
 
-def test_srgb8_records_once_whatever_the_input_alignment(room):
+def test_srgb8_records_once_whatever_the_input_alignment(box_room_scene):
     """numpy decides where an image's memory starts; Dr.Jit records a frozen kernel apart for
     aligned and unaligned inputs, so the renderer aligns them (else a second recording
     happened at a random frame)."""
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=8, spp=1, denoise=False, modalities=("rgb",)))
     img = np.random.default_rng(0).random((8, 16, 3), dtype=np.float32)
     buf = np.empty(img.size + 64, np.float32)
@@ -326,8 +320,8 @@ def test_denoiser_reused_across_frames_and_sizes_matches_a_fresh_one():
         np.testing.assert_array_equal(out, Denoiser("fast")(color, albedo, normal))
 
 
-def test_russian_roulette_setting_reaches_the_path_tracer_and_is_unbiased(room):
-    d, labels, _ = room
+def test_russian_roulette_setting_reaches_the_path_tracer_and_is_unbiased(box_room_scene):
+    d, labels, _ = box_room_scene
     T = pose(level_camera_rotation(0.4), [2.5, 2.0, 1.5])
 
     def rgb(rr: int) -> np.ndarray:
@@ -354,11 +348,11 @@ class _FailsAt:
         return self.renderer.trace(T, seed)
 
 
-def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path, monkeypatch):
+def test_render_frames_writes_in_order_and_keeps_finished_frames(box_room_scene, tmp_path, monkeypatch):
     import panosuncg.render.trajectory as traj
     from panosuncg.fileio import sha256_file
 
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=16, spp=1, denoise=False))
     poses = np.stack(random_poses(4, seed=2))
     seen: list[int] = []
@@ -377,14 +371,14 @@ def test_render_frames_writes_in_order_and_keeps_finished_frames(room, tmp_path,
 
 
 @pytest.mark.parametrize("camera", ["equirect", "cubemap"])
-def test_pipelined_frames_equal_frames_rendered_one_at_a_time(room, tmp_path, camera):
+def test_pipelined_frames_equal_frames_rendered_one_at_a_time(box_room_scene, tmp_path, camera):
     """render_frames denoises on another thread while the next frame traces; the files are
     the same bytes as rendering, denoising and writing each frame in turn."""
     import panosuncg.render.trajectory as traj
     from panosuncg.fileio import sha256_file
     from panosuncg.render.renderer import write_frame
 
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=32, spp=2, rgb_exr=True, camera=camera))
     assert r.denoiser is not None
     poses = np.stack(random_poses(3, seed=6))
@@ -396,7 +390,7 @@ def test_pipelined_frames_equal_frames_rendered_one_at_a_time(room, tmp_path, ca
     assert len(hashes) == 3 * 6
 
 
-def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch):
+def test_garbage_collection_is_paused_while_kernels_are_traced(box_room_scene, monkeypatch):
     """A collection that frees a dropped renderer while Dr.Jit records a frozen kernel aborts
     the process ("enqueue_host_func(): this function cannot be recorded"), so the kernels
     run with the cyclic collector paused, and it is back on afterwards."""
@@ -404,7 +398,7 @@ def test_garbage_collection_is_paused_while_kernels_are_traced(room, monkeypatch
 
     from panosuncg.render import plugins
 
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     cls = plugins.PanoSensor
     seen: list[bool] = []
     orig = cls.local_directions
@@ -423,11 +417,11 @@ def _owns_its_memory(a: np.ndarray) -> bool:
 
 
 @pytest.mark.parametrize("camera", ["equirect", "cubemap"])
-def test_frames_hold_no_drjit_memory(room, camera):
+def test_frames_hold_no_drjit_memory(box_room_scene, camera):
     """Every array a frame hands to the denoiser and writer threads owns its memory: a numpy
     view of a Dr.Jit array freed on the writer thread deadlocked builds against a frozen
     kernel on the render thread (both threads waiting for the lock the other holds)."""
-    d, labels, _ = room
+    d, labels, _ = box_room_scene
     r = FrameRenderer(d, labels, RenderSettings(height=16, spp=2, camera=camera, rgb_exr=True))
     T = random_poses(1, seed=5)[0]
     traced = r.trace(T, seed=1)

@@ -15,7 +15,6 @@ import trimesh
 from panosuncg import scenes
 from panosuncg.render.mesh import trimesh_to_mitsuba
 from panosuncg.render.surfaces import intersect, surface_table, to_device
-from panosuncg.testing import box_room_mitsuba
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
 FIELDS = ("t", "p", "n", "uv", "dp_du", "dp_dv", "wi", "prim_index", "time")
@@ -78,8 +77,8 @@ def test_table_record_is_mitsubas_bit_for_bit(apartment, mi):
         assert on_flipped.sum() > 0
 
 
-def test_scene_with_other_shapes_falls_back_to_mitsuba(mi):
-    d, _, _ = box_room_mitsuba(mi)  # its lamp is a Mitsuba rectangle, not a mesh
+def test_scene_with_other_shapes_falls_back_to_mitsuba(mi, box_room_scene):
+    d, _, _ = box_room_scene  # its lamp is a Mitsuba rectangle, not a mesh
     scene = mi.load_dict(d)
     assert surface_table(mi, scene) is None and to_device(mi, None) is None
     scene = mi.load_dict({k: v for k, v in d.items() if k != "obj00020_004_0"})  # meshes only

@@ -2,6 +2,8 @@
 
 - :func:`box_rooms`: a grid of rooms with door gaps and furniture as one trimesh, only
   triangles like an imported mesh (floor top at z = 0), for the trajectory planner;
+- :func:`closed_room`: one closed room with thick walls (and a bed), as one trimesh, for
+  the scene importer;
 - :func:`box_room`: one closed 6 x 4 x 2.8 m room with three labelled boxes and a ceiling
   light, as labelled meshes; :func:`box_room_mitsuba`: the same as a Mitsuba scene dict
   (flat colours);
@@ -81,6 +83,23 @@ def box_rooms(
                 parts.append(_box((ox + 0.25 * room, oy + 0.6 * room, 0), (ox + 0.25 * room + 1.2, oy + 0.6 * room + 0.8, 0.75)))
                 parts.append(_box((ox + room - 0.5, oy + 0.1, 0), (ox + room, oy + 0.5, 1.8)))
     return trimesh.util.concatenate(parts)
+
+
+def closed_room(w: float = 4.0, d: float = 3.0, h: float = 2.5, x0: float = 0.0, bed: bool = True) -> trimesh.Trimesh:
+    """A closed box room as one trimesh, like a scanned or modelled room a user imports.
+
+    ``w`` x ``d`` x ``h`` metres inside (x from ``x0``, y from 0, floor at z = 0, z up),
+    walls, floor and ceiling 0.1 m thick; with ``bed``, a 0.8 x 1.8 x 0.5 m box in a corner.
+    """
+    from panosuncg.scenes.geom import box
+
+    t = 0.1
+    parts = [box((x0 - t, -t, -t), (x0 + w + t, d + t, 0)), box((x0 - t, -t, h), (x0 + w + t, d + t, h + t)),
+             box((x0 - t, -t, 0), (x0, d + t, h)), box((x0 + w, -t, 0), (x0 + w + t, d + t, h)),
+             box((x0, -t, 0), (x0 + w, 0, h)), box((x0, d, 0), (x0 + w, d + t, h))]
+    if bed:
+        parts.append(box((x0 + 0.1, 0.1, 0), (x0 + 0.9, 1.9, 0.5)))
+    return trimesh.util.concatenate([trimesh.Trimesh(*p) for p in parts])
 
 
 def box_room(size=ROOM) -> tuple[dict, trimesh.Trimesh]:
