@@ -219,7 +219,7 @@ def _host(x, dtype=np.float32) -> np.ndarray:
 class _MaybeFrozen:
     """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
     cannot record nested virtual calls, e.g. Mitsuba's UV-space sampling of a bitmap
-    emitter; panosuncg's own scenes avoid it, see :mod:`panosuncg.render.textures`).
+    emitter; panosuncg's own scenes avoid it, see :mod:`panosuncg.scenes.plugins`).
 
     Python's cyclic garbage collector is paused during the call: a collection that frees
     another, dropped renderer's scene (its Python sensor keeps it in a reference cycle)
