@@ -489,3 +489,25 @@ def test_denoising_does_not_import_torch():
             "assert 'torch' not in sys.modules, 'torch was imported'; "
             "import torch; assert torch.zeros(2).sum().item() == 0")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_plugins_document_their_parameters_and_register_for_one_variant(mi, monkeypatch):
+    """Each plugin's docstring lists every scene-dict parameter its constructor reads;
+    ``register`` is idempotent, loads by name, and refuses a variant switch."""
+    import inspect
+    import re
+
+    from panosuncg.render import plugins
+    from panosuncg.scenes import plugins as scene_plugins
+
+    for cls in (plugins.PanoSensor, plugins.PanoPath, scene_plugins.AreaSampledTexture):
+        read = set(re.findall(r'props(?:\.get\(|\[)"(\w+)"', inspect.getsource(cls.__init__)))
+        block = cls.__doc__.split("Scene-dict parameters:")[1]
+        assert read and all(re.search(rf"^\s+{p} \(", block, re.M) for p in read), (cls, read)
+    plugins.register(mi)
+    plugins.register(mi)
+    integrator = mi.load_dict({"type": "panosuncg_path", "max_depth": 3, "rr_depth": 2})
+    assert isinstance(integrator, plugins.PanoPath) and (integrator.max_depth, integrator.rr_depth) == (3, 2)
+    monkeypatch.setattr(plugins, "VARIANT", "scalar_rgb")
+    with pytest.raises(PanosuncgError, match="one variant per process"):
+        plugins.register(mi)
