@@ -13,7 +13,7 @@ import pytest
 import trimesh
 
 from panosuncg import scenes
-from panosuncg.render.mesh import box_room_mitsuba, trimesh_to_mitsuba
+from panosuncg.render.mesh import trimesh_to_mitsuba
 from panosuncg.render.surfaces import intersect, surface_table, to_device
 from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
 
@@ -77,8 +77,8 @@ def test_table_record_is_mitsubas_bit_for_bit(apartment, mi):
         assert on_flipped.sum() > 0
 
 
-def test_scene_with_other_shapes_falls_back_to_mitsuba(mi):
-    d, _, _ = box_room_mitsuba(mi)  # its lamp is a Mitsuba rectangle, not a mesh
+def test_scene_with_other_shapes_falls_back_to_mitsuba(mi, box_room_scene):
+    d, _, _ = box_room_scene  # its lamp is a Mitsuba rectangle, not a mesh
     scene = mi.load_dict(d)
     assert surface_table(mi, scene) is None and to_device(mi, None) is None
     scene = mi.load_dict({k: v for k, v in d.items() if k != "obj00020_004_0"})  # meshes only
@@ -90,11 +90,10 @@ def test_scene_with_other_shapes_falls_back_to_mitsuba(mi):
 
 
 def test_path_tracer_with_the_table_renders_mitsubas_path(apartment, mi):
-    from panosuncg.render.integrator import register_integrators
-    from panosuncg.render.sensors import register_sensors, sensor_dict
+    from panosuncg.render import plugins
+    from panosuncg.render.sensors import sensor_dict
 
-    register_sensors(mi)
-    register_integrators(mi)
+    plugins.register(mi)
     d, T = apartment
 
     def load(integrator):

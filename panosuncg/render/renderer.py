@@ -30,7 +30,7 @@ from pydantic import AfterValidator, Field
 
 from panosuncg._mitsuba import mitsuba
 from panosuncg.errors import PanosuncgError
-from panosuncg.render.integrator import PLUGIN, light_grid, register_integrators, sun_light
+from panosuncg.render.integrator import PLUGIN, light_grid, sun_light
 from panosuncg.render.sensors import MODES, sensor_dict
 from panosuncg.render.surfaces import intersect, surface_table, to_device
 from panosuncg.scenes.classes import CLASS_ID
@@ -233,7 +233,7 @@ def _host(x, dtype=np.float32) -> np.ndarray:
 class _MaybeFrozen:
     """``dr.freeze(fn)`` that falls back to plain ``fn`` for good if recording fails (Dr.Jit
     cannot record nested virtual calls, e.g. Mitsuba's UV-space sampling of a bitmap
-    emitter; panosuncg's own scenes avoid it, see :mod:`panosuncg.render.textures`).
+    emitter; panosuncg's own scenes avoid it, see :mod:`panosuncg.scenes.plugins`).
 
     Python's cyclic garbage collector is paused during the call: a collection that frees
     another, dropped renderer's scene (its Python sensor keeps it in a reference cycle)
@@ -329,7 +329,9 @@ class FrameRenderer:
         sun = d.pop(SUN, None)
         d["sensor"] = sensor_dict(mi, s.camera, s.height, s.spp)
         if s.light_sampling == "grid":
-            register_integrators(mi)
+            from panosuncg.render import plugins
+
+            plugins.register(mi)
         d["integrator"] = {"type": PLUGIN if s.light_sampling == "grid" else "path",
                            "max_depth": int(s.max_depth), "rr_depth": int(s.rr_depth)}
         try:
