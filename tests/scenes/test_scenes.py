@@ -136,7 +136,7 @@ def test_scenes_match_the_recorded_hashes():
     from panosuncg.fileio import read_json
     from panosuncg.scenes.scene import library_versions
 
-    rec = read_json(Path(__file__).parent / "assets" / "scene_hashes.json")
+    rec = read_json(Path(__file__).parents[1] / "assets" / "scene_hashes.json")
     changed = {k: (v, library_versions().get(k)) for k, v in rec["libraries"].items() if library_versions().get(k) != v}
     for key, hashes in rec["hashes"].items():
         preset, seed = key.split("/")

@@ -21,7 +21,7 @@ from panosuncg.geometry.equirect import equirect_rays
 from panosuncg.geometry.poses import read_tum
 from panosuncg.render.renderer import faces_to_strip
 
-CORNELL = Path(__file__).parent / "assets" / "cornell" / "CornellBox-Original.obj"
+CORNELL = Path(__file__).parents[1] / "assets" / "cornell" / "CornellBox-Original.obj"
 # The relaxed setting: the box is 2 m wide and holds two boxes, so slow steps and 0.15 m clearance.
 RELAXED = ["--speed", "0.08", "--clearance", "0.15", "--frames", "6"]
 

@@ -23,7 +23,7 @@ from panosuncg.scenes.importer import label_from_name, save_imported
 from panosuncg.scenes.meshfile import normalise_obj
 from panosuncg.testing import closed_room
 
-CORNELL = Path(__file__).parent / "assets" / "cornell" / "CornellBox-Original.obj"
+CORNELL = Path(__file__).parents[1] / "assets" / "cornell" / "CornellBox-Original.obj"
 WORLD_TO_YUP = np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])  # world (x, y, z) -> glTF/OBJ (x, z, -y)
 
 

@@ -32,7 +32,7 @@ from panosuncg.trajectories.orientation import poses_from_angles
 from panosuncg.trajectories.planner import turn_angles
 from panosuncg.trajectories.waypoints import from_waypoints
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "trajectories"
+EXAMPLES = Path(__file__).resolve().parents[2] / "trajectories"
 
 
 # ---------------------------------------------------------------- independent measurements

@@ -232,7 +232,7 @@ def test_scoring_memory_is_bounded_whatever_is_sent(gt_root, good, tmp_path):
         print(base, peak_rss_mib(), memory_bound(load_ground_truth({str(gt_root)!r}), 2) / 2**20)
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
-                         env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
+                         env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])})
     assert out.returncode == 0, out.stderr[-2000:]
     base, peak, bound = map(float, out.stdout.split())
     assert peak - base <= bound, (base, peak, bound)

@@ -59,7 +59,7 @@ def test_cluster_build_with_a_killed_worker_matches_in_process(reference, tmp_pa
     ref = reference
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1]), "OMP_NUM_THREADS": "1"}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2]), "OMP_NUM_THREADS": "1"}
     procs = [_spawn([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
                      "--idle-timeout", "120"], env)]
     try:

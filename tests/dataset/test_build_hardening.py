@@ -119,7 +119,7 @@ def test_check_expect_pins_the_manifest(reference, tmp_path):
 def _start(cfg_path: Path, out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "panosuncg", "build", str(cfg_path), "--out", str(out), *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
+                            env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])})
 
 
 def _interrupt(proc: subprocess.Popen, sig: int, ready) -> float:
