@@ -74,10 +74,10 @@ def test_cluster_build_with_a_killed_worker_matches_in_process(reference, tmp_pa
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
                                   start_new_session=True)
         procs.append(driver)
-        deadline = time.monotonic() + 90
+        deadline = time.monotonic() + 300  # a hang guard, generous for a loaded 2-core CI machine
         while not list(out.glob("scene_*/traj_*/rgb/*.png")):
             assert driver.poll() is None, driver.stderr.read()
-            assert time.monotonic() < deadline, "no frame within 90 s"
+            assert time.monotonic() < deadline, "no frame within 300 s"
             time.sleep(0.05)
         _stop(procs[1])  # one worker dies mid-build; its tasks go to the other
         assert driver.wait(timeout=max(1.0, deadline - time.monotonic())) == 0, driver.stderr.read()
