@@ -112,3 +112,11 @@ def active() -> ModuleType:
 def variant() -> str:
     """Name of the active variant (initialising Mitsuba if needed)."""
     return mitsuba().variant()
+
+
+def require_variant(m: ModuleType, built_for: str) -> None:
+    """Refuse a plugin registration after the process switched Mitsuba variants: plugin classes
+    subclass the classes of the variant they were imported under (``built_for``)."""
+    if m.variant() != built_for:
+        raise PanosuncgError(f"panosuncg's Mitsuba plugins were built for variant {built_for!r}, "
+                             f"the process now uses {m.variant()!r}: use one variant per process")

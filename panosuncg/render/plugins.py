@@ -16,7 +16,7 @@ from types import ModuleType
 
 import numpy as np
 
-from panosuncg._mitsuba import active
+from panosuncg._mitsuba import active, require_variant
 from panosuncg.errors import PanosuncgError
 from panosuncg.render import integrator, sensors
 from panosuncg.render.surfaces import intersect
@@ -327,9 +327,7 @@ def register(m: ModuleType) -> None:
             first variant's Mitsuba classes).
     """
     global _registered
-    if m.variant() != VARIANT:
-        raise PanosuncgError(f"panosuncg's Mitsuba plugins were built for variant {VARIANT!r}, "
-                             f"the process now uses {m.variant()!r}: use one variant per process")
+    require_variant(m, VARIANT)
     if not _registered:
         mi.register_sensor(sensors.PLUGIN, lambda props: PanoSensor(props))
         mi.register_integrator(integrator.PLUGIN, lambda props: PanoPath(props))

@@ -15,8 +15,7 @@ from types import ModuleType
 
 import numpy as np
 
-from panosuncg._mitsuba import active
-from panosuncg.errors import PanosuncgError
+from panosuncg._mitsuba import active, require_variant
 from panosuncg.scenes.daylight import sky_radiance
 
 mi = active()
@@ -104,7 +103,7 @@ class SkyPanelTexture(mi.Texture):
         return False
 
     def traverse(self, callback):
-        pass
+        """Nothing to expose: the sky and the eye are fixed for the scene's life."""
 
     def to_string(self):
         return f"SkyPanelTexture[eye={self.eye}]"
@@ -120,9 +119,7 @@ def register(m: ModuleType) -> None:
             first variant's Mitsuba classes).
     """
     global _registered
-    if m.variant() != VARIANT:
-        raise PanosuncgError(f"panosuncg's Mitsuba plugins were built for variant {VARIANT!r}, "
-                             f"the process now uses {m.variant()!r}: use one variant per process")
+    require_variant(m, VARIANT)
     if not _registered:
         mi.register_texture(AREA_SAMPLED, lambda props: AreaSampledTexture(props))
         _registered = True
