@@ -152,6 +152,45 @@ def test_items_take_their_sizes_from_the_dimension_tables():
     assert (w, d, h) == (r.uniform(1.0, 1.6), r.uniform(0.6, 0.75), r.uniform(0.72, 0.76))  # drawn w, d, h in order
 
 
+
+def test_small_items_follow_their_dimension_records(monkeypatch):
+    """Sofas, screens, pictures, rugs, lamps and books are sized by their records in
+    ``dimensions``: pinning a record's ranges pins the built item's size."""
+    from dataclasses import replace
+
+    from panosuncg.scenes.furniture import dimensions as dims
+    from panosuncg.scenes.furniture import items
+    from panosuncg.scenes.materials import Slot
+
+    fixed = dims.Fixed
+    sofa = replace(dims.SOFAS["regular"], arm=fixed(0.15), seat_width=fixed(0.6), depth=fixed(0.9),
+                   seat_height=fixed(0.4), back_height=fixed(0.8), arm_height=fixed(0.55),
+                   leg_height=fixed(0.1))  # throw cushions reach 0.4 + 0.38 m, below the back
+    monkeypatch.setitem(items.SOFAS, "regular", sofa)
+    monkeypatch.setitem(items.SCREENS, "monitor", replace(dims.SCREENS["monitor"], width=fixed(0.5), aspect=fixed(0.6),
+                                                          lift=fixed(0.1)))
+    monkeypatch.setattr(items, "PICTURE", replace(dims.PICTURE, width=fixed(0.7), height=fixed(0.4)))
+    monkeypatch.setattr(items, "RUG", dims.RUG.__class__(fixed(2.0), fixed(1.5)))
+    monkeypatch.setattr(items, "FLOOR_LAMP", replace(dims.FLOOR_LAMP, pole=fixed(1.5), shade_height=fixed(0.3)))
+    monkeypatch.setattr(items, "BOOK", dims.Size(fixed(0.2), fixed(0.15), fixed(0.03)))
+    for seed in range(4):
+        lo, hi = items.sofa(np.random.default_rng(seed), 3, Slot.FABRIC_A).bounds()
+        np.testing.assert_allclose([hi[0] - lo[0], hi[1] - lo[1], hi[2]], [3 * 0.6 + 2 * 0.15, 0.9, 0.8], atol=1e-9)
+        for build, width, top in ((items.monitor, 0.5, 0.1 + 0.5 * 0.6),
+                                  (lambda g: items.picture(g, Slot.PAINT), 0.7, 0.4),
+                                  (items.rug, 2.0, 0.009),
+                                  (items.floor_lamp, None, 1.5 + 0.3)):
+            lo, hi = build(np.random.default_rng(seed)).bounds()
+            assert width is None or abs(hi[0] - lo[0] - width) < 1e-9, (build, hi - lo)
+            assert abs(hi[2] - top) < 1e-9, (build, hi)
+    books = [it for it in (items.clutter(np.random.default_rng(s)) for s in range(40)) if it.cls == "book"]
+    assert books
+    for it in books:
+        lo, hi = it.bounds()
+        assert abs(hi[1] - lo[1] - 0.15) < 1e-9
+    assert dims.Fixed(0.3).draw(np.random.default_rng(0)) == 0.3
+
+
 def test_trajectories_plan_in_a_large_home():
     """(bench/bench_scenes.py --depth plans the paper build's 5 per scene in 100 homes.)"""
     scene = generate_scene(7)  # 10 rooms

@@ -11,7 +11,25 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from panosuncg.scenes.furniture.dimensions import BED, CABINETS, CHAIR_BACK, SIZES, TABLES
+from panosuncg.scenes.furniture.dimensions import (
+    BED,
+    BOOK,
+    BOWL,
+    CABINETS,
+    CHAIR_BACK,
+    FLOOR_LAMP,
+    PENDANT,
+    PICTURE,
+    PLANTS,
+    RUG,
+    SCREENS,
+    SIZES,
+    SOFAS,
+    TABLE_LAMP,
+    TABLES,
+    VASE,
+    LampSize,
+)
 from panosuncg.scenes.furniture.parts import (
     Item,
     board,
@@ -169,12 +187,11 @@ def office_chair(rng, seat_slot: str) -> Item:
 
 def sofa(rng, seats: int, slot: str, cls: str = "sofa", compact: bool = False) -> Item:
     """Sofa (or armchair with ``seats=1``); ``compact``: slim arms, narrow seats, low back."""
-    arm = 0.1 if compact else uniform(rng, 0.1, 0.2)
-    sw = uniform(rng, 0.5, 0.55) if compact else uniform(rng, 0.55, 0.7)
-    w, d = seats * sw + 2 * arm, uniform(rng, 0.8, 0.86) if compact else uniform(rng, 0.82, 0.95)
-    sh, bh, ah = uniform(rng, 0.4, 0.46), uniform(rng, 0.66, 0.72) if compact else uniform(rng, 0.72, 0.9), uniform(rng, 0.52, 0.6)
-    bt = uniform(rng, 0.16, 0.24)
-    leg_h = uniform(rng, 0.04, 0.12)
+    size = SOFAS["compact" if compact else "regular"]
+    arm, sw = size.arm.draw(rng), size.seat_width.draw(rng)
+    w, d = seats * sw + 2 * arm, size.depth.draw(rng)
+    sh, bh, ah = size.seat_height.draw(rng), size.back_height.draw(rng), size.arm_height.draw(rng)
+    bt, leg_h = size.back_thickness.draw(rng), size.leg_height.draw(rng)
     it = Item(cls)
     it.add(slot, board(-w / 2, -d / 2, leg_h, w / 2, d / 2, sh - 0.12))
     it.add(slot, board(-w / 2, d / 2 - bt, sh - 0.12, w / 2, d / 2, bh))
@@ -299,9 +316,10 @@ def bathtub(rng) -> Item:
 
 def monitor(rng, tv: bool = False, stand: bool = True) -> Item:
     """A computer monitor or a TV on a foot (``stand``) or for the wall."""
-    w = uniform(rng, 0.9, 1.45) if tv else uniform(rng, 0.45, 0.65)
-    h, t = w * uniform(rng, 0.54, 0.6), 0.05 if tv else 0.025
-    lift = (uniform(rng, 0.05, 0.08) if tv else uniform(rng, 0.1, 0.18)) if stand else 0.0
+    size = SCREENS["tv" if tv else "monitor"]
+    w = size.width.draw(rng)
+    h, t = w * size.aspect.draw(rng), size.thickness
+    lift = size.lift.draw(rng) if stand else 0.0
     it = Item("tv" if tv else "monitor")
     if stand:
         it.add(Slot.DARK_METAL, board(-0.12 if not tv else -w * 0.3, -0.08, 0.0, 0.12 if not tv else w * 0.3, 0.08, 0.012))
@@ -312,8 +330,8 @@ def monitor(rng, tv: bool = False, stand: bool = True) -> Item:
 
 
 def picture(rng, art_slot: str) -> Item:
-    w, h = uniform(rng, 0.3, 1.0), uniform(rng, 0.3, 0.8)
-    fw, fd = uniform(rng, 0.02, 0.05), 0.03
+    w, h = PICTURE.width.draw(rng), PICTURE.height.draw(rng)
+    fw, fd = PICTURE.frame.draw(rng), PICTURE.frame_depth
     frame = pick_slot(rng, [Slot.WOOD_DARK, Slot.WOOD_LIGHT, Slot.WHITE_PAINT, Slot.DARK_METAL])
     it = Item("picture")
     it.add(frame, board(-w / 2, -fd / 2, 0.0, -w / 2 + fw, fd / 2, h))
@@ -325,18 +343,19 @@ def picture(rng, art_slot: str) -> Item:
 
 
 def rug(rng, w=None, d=None, slot=Slot.RUG_A) -> Item:
-    w = uniform(rng, 1.2, 2.4) if w is None else w
-    d = uniform(rng, 0.8, 1.8) if d is None else d
+    w = RUG.width.draw(rng) if w is None else w
+    d = RUG.depth.draw(rng) if d is None else d
     return Item("rug").add(slot, board(-w / 2, -d / 2, 0.0005, w / 2, d / 2, 0.009))
 
 
 def plant(rng, small: bool = False) -> Item:
-    r = uniform(rng, 0.05, 0.09) if small else uniform(rng, 0.11, 0.22)
-    ph = r * uniform(rng, 1.2, 2.2)
+    size = PLANTS["small" if small else "floor"]
+    r = size.pot_radius.draw(rng)
+    ph = r * size.pot_height.draw(rng)
     it = Item("plant").add(Slot.POT, cylinder((0, 0), 0.0, ph, r * 0.85, r, sections=16))
     it.add(Slot.SOIL, cylinder((0, 0), ph, ph + 0.005, r * 0.92, sections=16))
-    height = (uniform(rng, 0.12, 0.35) if small else uniform(rng, 0.3, 1.2))
-    spread = r * (uniform(rng, 1.2, 2.0))
+    height = size.foliage_height.draw(rng)
+    spread = r * size.spread.draw(rng)
     k = int(rng.integers(3, 7))
     for _ in range(k):
         cz = ph + uniform(rng, 0.25, 1.0) * height
@@ -364,11 +383,14 @@ def clutter(rng) -> Item:
     """A small object for table tops and counters: vase, bowl, cups or a stack of books."""
     kind = int(rng.integers(4))
     if kind == 0:
-        r, h = uniform(rng, 0.04, 0.08), uniform(rng, 0.15, 0.35)
-        return Item("clutter").add(pick_slot(rng, [Slot.CERAMIC, Slot.POT, Slot.PAINT]), cylinder((0, 0), 0.0, h, r, r * uniform(rng, 0.5, 1.2), sections=14))
+        r, h = VASE.radius.draw(rng), VASE.height.draw(rng)
+        slot = pick_slot(rng, [Slot.CERAMIC, Slot.POT, Slot.PAINT])
+        return Item("clutter").add(slot, cylinder((0, 0), 0.0, h, r, r * VASE.taper.draw(rng), sections=14))
     if kind == 1:
-        r = uniform(rng, 0.1, 0.16)
-        return Item("clutter").add(pick_slot(rng, [Slot.CERAMIC, Slot.POT]), cylinder((0, 0), 0.0, uniform(rng, 0.05, 0.09), r * 0.6, r, sections=18))
+        r = BOWL.radius.draw(rng)
+        slot = pick_slot(rng, [Slot.CERAMIC, Slot.POT])
+        foot = r * BOWL.taper.draw(rng)
+        return Item("clutter").add(slot, cylinder((0, 0), 0.0, BOWL.height.draw(rng), foot, r, sections=18))
     if kind == 2:
         it = Item("clutter")
         for k in range(int(rng.integers(1, 4))):
@@ -376,7 +398,7 @@ def clutter(rng) -> Item:
         return it
     it, z = Item("book"), 0.0
     for _ in range(int(rng.integers(1, 5))):
-        w, d, h = uniform(rng, 0.15, 0.3), uniform(rng, 0.12, 0.22), uniform(rng, 0.02, 0.05)
+        w, d, h = BOOK.draw(rng)
         ox = uniform(rng, -0.02, 0.02)
         it.add(Slot.BOOKS, board(-w / 2 + ox, -d / 2, z, w / 2 + ox, d / 2, z + h))
         z += h + 0.001
@@ -385,12 +407,12 @@ def clutter(rng) -> Item:
 
 def pendant(rng, ceiling: float, bottom: float) -> Item:
     """A ceiling pendant: canopy, cord and shade with its bulb, hanging down to ``bottom`` (m)."""
-    r, sh = uniform(rng, 0.14, 0.24), uniform(rng, 0.16, 0.28)
+    r, sh = PENDANT.shade_radius.draw(rng), PENDANT.shade_height.draw(rng)
     top = ceiling - 0.002
-    it = Item("lamp").add(Slot.DARK_METAL, cylinder((0, 0), top - 0.025, top, 0.06, sections=16))
+    it = Item("lamp").add(Slot.DARK_METAL, cylinder((0, 0), top - 0.025, top, PENDANT.base_radius.draw(rng), sections=16))
     it.add(Slot.DARK_METAL, cylinder((0, 0), bottom + sh, top - 0.025, 0.005, sections=6))
     slot = Slot.LAMPSHADE if rng.random() < 0.5 else pick_slot(rng, [Slot.METAL, Slot.DARK_METAL, Slot.WHITE_PAINT])
-    it.add(slot, cylinder((0, 0), bottom, bottom + sh, r, r * uniform(rng, 0.15, 0.4), sections=24))
+    it.add(slot, cylinder((0, 0), bottom, bottom + sh, r, r * PENDANT.taper.draw(rng), sections=24))
     it.add(Slot.CERAMIC, ellipsoid((0, 0, bottom + sh * 0.35), (0.045, 0.045, 0.06), subdivisions=2))
     return it
 
@@ -485,20 +507,23 @@ def laptop(rng) -> Item:
     return it
 
 
+def _shade(it: Item, rng, size: LampSize, r: float, ph: float, sections: int) -> Item:
+    return it.add(Slot.LAMPSHADE, cylinder((0, 0), ph, ph + size.shade_height.draw(rng), r, r * size.taper.draw(rng),
+                                           sections=sections))
+
+
 def table_lamp(rng) -> Item:
-    r, ph = uniform(rng, 0.1, 0.17), uniform(rng, 0.22, 0.38)
+    r, ph = TABLE_LAMP.shade_radius.draw(rng), TABLE_LAMP.pole.draw(rng)
     base = pick_slot(rng, [Slot.METAL, Slot.CERAMIC, Slot.DARK_METAL])
-    it = Item("lamp").add(base, cylinder((0, 0), 0.0, 0.025, uniform(rng, 0.06, 0.09), sections=14))
+    it = Item("lamp").add(base, cylinder((0, 0), 0.0, 0.025, TABLE_LAMP.base_radius.draw(rng), sections=14))
     it.add(base, cylinder((0, 0), 0.025, ph, 0.012, sections=8))
-    it.add(Slot.LAMPSHADE, cylinder((0, 0), ph, ph + uniform(rng, 0.16, 0.24), r, r * uniform(rng, 0.6, 0.9), sections=18))
-    return it
+    return _shade(it, rng, TABLE_LAMP, r, ph, 18)
 
 
 def floor_lamp(rng) -> Item:
-    r, ph = uniform(rng, 0.16, 0.25), uniform(rng, 1.3, 1.6)
-    it = Item("lamp").add(Slot.DARK_METAL, cylinder((0, 0), 0.0, 0.03, uniform(rng, 0.13, 0.18), sections=16))
+    r, ph = FLOOR_LAMP.shade_radius.draw(rng), FLOOR_LAMP.pole.draw(rng)
+    it = Item("lamp").add(Slot.DARK_METAL, cylinder((0, 0), 0.0, 0.03, FLOOR_LAMP.base_radius.draw(rng), sections=16))
     it.add(Slot.METAL, cylinder((0, 0), 0.03, ph, 0.013, sections=8))
-    it.add(Slot.LAMPSHADE, cylinder((0, 0), ph, ph + uniform(rng, 0.22, 0.32), r, r * uniform(rng, 0.6, 0.85), sections=20))
-    return it
+    return _shade(it, rng, FLOOR_LAMP, r, ph, 20)
 
 
