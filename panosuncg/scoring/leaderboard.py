@@ -6,6 +6,8 @@ import os
 
 from panosuncg.errors import PanosuncgError
 from panosuncg.scoring.report import (
+    EXTRA_COLUMNS,
+    POSE_EXTRA_COLUMNS,
     TABLE1_COLUMNS,
     TABLE2_COLUMNS,
     Report,
@@ -48,7 +50,8 @@ def leaderboard_markdown(reports: list[Report], metric: str = "abs_rel") -> str:
     ranked = rank(reports, metric)
     ds = reports[0].dataset
     cols = [c for c in TABLE1_COLUMNS + TABLE2_COLUMNS if c[0] != metric]
-    head = ["Rank", "Method", f"**{metric}** ({metric_direction(metric)} is better)", *[t for _, t in cols], "Align"]
+    title = dict(TABLE1_COLUMNS + TABLE2_COLUMNS + EXTRA_COLUMNS + POSE_EXTRA_COLUMNS).get(metric, metric)
+    head = ["Rank", "Method", f"**{title}** ({metric_direction(metric)} is better)", *[t for _, t in cols], "Align"]
     lines = [
         f"# Leaderboard — PanoSUNCG {ds['split']} (manifest `{ds['manifest_sha256'][:12]}`)",
         "",

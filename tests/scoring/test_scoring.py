@@ -385,6 +385,7 @@ def test_report_formats_and_leaderboard(gt_root, tmp_path):
     assert [r.method for _, r in rank(loaded, "delta1")] == ["good", "bad", "worse"]  # higher is better
     board = leaderboard_markdown(loaded, "rmse")
     assert board.index("| 1 | good") < board.index("| 2 | bad") < board.index("| 3 | worse")
+    assert "**RMSE** (lower is better)" in board and "rmse" not in board.splitlines()[2]  # the paper's names
     assert [pos for pos, _ in rank(loaded, "rpe_t")] == [1, 1, 1]  # identical poses share the rank
     loaded[0].dataset["manifest_sha256"] = "0" * 64
     with pytest.raises(PanosuncgError, match="only reports of the same ground truth can be ranked"):
