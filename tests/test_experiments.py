@@ -91,3 +91,20 @@ def test_rpe_delta_of_zero_motion_is_the_motion_over_delta_frames():
             (np.linalg.inv(Q[:-delta]) @ Q[delta:])[:, :3, 3], axis=-1))
         rt, rr = evaluate.rpe_delta(Q, Q, delta)
         assert rt.max() < 1e-12 and rr.max() < 1e-6
+
+
+def test_ship_requires_every_metric_to_beat_the_reference(tmp_path):
+    ship = _load("ship")
+    rec = _record("full", 0, 0.3, 1.0)  # depth 0.3/0.5 vs reference 0.9: errors better, deltas worse
+    checks = {c["metric"]: c["passed"] for c in ship.record_checks(rec)}
+    assert checks == {"abs_rel": True, "sq_rel": True, "rmse": True, "rmse_log": True, "delta1": False,
+                      "delta2": False, "delta3": False, "rpe_t": True, "rpe_r": True}
+    rec["test"]["depth"].update(delta1=0.95, delta2=0.97, delta3=0.99)
+    rec["test"]["pose"]["consecutive"]["rpe_r"] = 2.25  # equal to zero motion is not better
+    assert [c["metric"] for c in ship.record_checks(rec) if not c["passed"]] == ["rpe_r"]
+    # a seed without its run directory is refused before anything is copied
+    (tmp_path / "records" / "full").mkdir(parents=True)
+    (tmp_path / "records" / "full" / "seed0.json").write_text(json.dumps(rec))
+    before = (EXP.parent / "panosuncg" / "weights" / "full.safetensors").read_bytes()
+    assert ship.main(["full", "--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "records")]) == 2
+    assert (EXP.parent / "panosuncg" / "weights" / "full.safetensors").read_bytes() == before
