@@ -542,6 +542,8 @@ def _windows(rng, cfg, types, polys, exterior, footprint, doors, t, height) -> l
             nrm = np.array([0.0, 1.0]) if axis == 0 else np.array([1.0, 0.0])
             if footprint.contains(Point(np.array([cx, cy]) + 0.2 * nrm)):
                 nrm = -nrm
+                if footprint.contains(Point(np.array([cx, cy]) + 0.2 * nrm)):
+                    continue  # the building on both sides: an inner wall that looked exterior
             if types[i] == "kitchen":  # above the worktops
                 sill = round(float(rng.uniform(1.0, 1.15)), 3)
             else:
@@ -656,9 +658,16 @@ def window_view(plan: Plan, w: Window) -> Mesh:
     base = c2 + n2 * (t / 2 + dist)
     line = LineString([base - along2 * (w.width / 2 + m), base + along2 * (w.width / 2 + m)])
     keep = line.difference(unary_union(plan.polygons()).buffer(t / 2 + 0.05, join_style="mitre"))
-    piece = min(getattr(keep, "geoms", [keep]), key=lambda g: g.distance(Point(base)))
-    (ax, ay), (bx, by) = piece.coords[0], piece.coords[-1]
     z0, z1 = max(0.0, w.sill - m), w.top + m
+    if keep.is_empty:
+        # Another wing of the building stands within ~0.5 m of the window: the panel goes
+        # just outside the opening, barely larger than it.
+        base, e = c2 + n2 * (t / 2 + 0.01), 0.05
+        (ax, ay), (bx, by) = base - along2 * (w.width / 2 + e), base + along2 * (w.width / 2 + e)
+        z0, z1 = w.sill - e, w.top + e
+    else:
+        piece = min(getattr(keep, "geoms", [keep]), key=lambda g: g.distance(Point(base)))
+        (ax, ay), (bx, by) = piece.coords[0], piece.coords[-1]
     p0, du = np.array([ax, ay, z0]), np.array([bx - ax, by - ay, 0.0])
     dv = np.array([0.0, 0.0, z1 - z0])
     if np.dot(np.cross(du, dv), [*n2, 0.0]) > 0:  # face the room

@@ -197,3 +197,37 @@ def test_trajectories_plan_in_a_large_home():
     assert len(scene.rooms) == 10
     trajs = plan_trajectories(scene, 2, 7)
     assert len(trajs) == 2 and all(t.meta["planner"]["min_clearance_m"] >= 0.35 for t in trajs)
+
+
+def test_windows_open_to_the_outside_only():
+    """Apartment seed 109 and large seed 51 once put a window in an inner wall, which crashed
+    their window views; every window now has the building on one side only."""
+    from shapely.ops import unary_union
+
+    from panosuncg.scenes import layout
+
+    for preset, seed in (("apartment", 109), ("large", 51)):
+        plan = layout.generate_plan(np.random.Generator(np.random.PCG64([seed, 0])), load_preset(preset).layout)
+        footprint = unary_union(plan.polygons())
+        for w in plan.windows:
+            c, n = np.asarray(w.center), np.asarray(w.normal)
+            assert footprint.contains(Point(c - 0.2 * n)) and not footprint.contains(Point(c + 0.2 * n)), (preset, seed, w)
+
+
+def test_window_view_with_another_wing_just_outside():
+    """A wing 0.3 m outside the window hides the usual far panel: the panel sits just
+    outside the opening instead, facing the room."""
+    from panosuncg.scenes import layout
+    from panosuncg.scenes.model import Room, Window
+
+    def room(i, x0, y0, x1, y1):
+        sq = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        return Room(i, "bedroom", sq, sq, 2.6, ((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0) * (y1 - y0))
+
+    w = Window(0, (4.0, 2.0), 1, 1.0, 0.9, 2.1, (1.0, 0.0))
+    plan = layout.Plan([room(0, 0, 0, 4, 4), room(1, 4.3, -6, 9, 10)], [], [w], 0.2, 2.6)
+    v, f = layout.window_view(plan, w)
+    np.testing.assert_allclose(v[:, 0], 4.0 + 0.1 + 0.01)  # just beyond the wall's outer face
+    assert v[:, 1].min() < 1.5 and v[:, 1].max() > 2.5 and v[:, 2].min() < 0.9 and v[:, 2].max() > 2.1
+    normal = np.cross(v[f[0, 1]] - v[f[0, 0]], v[f[0, 2]] - v[f[0, 0]])
+    assert normal[0] < 0  # towards the room
