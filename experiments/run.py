@@ -17,6 +17,7 @@ import csv
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 import tomllib
 from pathlib import Path
@@ -76,10 +77,11 @@ def reference_scores(dataset: Path, runs: Path) -> dict:
     cache = runs / "reference.json"
     if cache.is_file() and read_json(cache).get("dataset") == str(dataset):
         return read_json(cache)
-    sub = runs / "reference_submission"
-    shutil.rmtree(sub, ignore_errors=True)
-    write_constant_submission(dataset, sub, "test")
-    rep = score(sub, dataset, "test")
+    runs.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=runs, prefix="reference_") as tmp:  # two rows may score it at once
+        sub = Path(tmp) / "submission"
+        write_constant_submission(dataset, sub, "test")
+        rep = score(sub, dataset, "test")
     out = {"dataset": str(dataset), "depth": {k: rep.depth["metrics"][k] for k in DEPTH_METRICS}}
     write_json(cache, out)
     return out

@@ -108,3 +108,18 @@ def test_ship_requires_every_metric_to_beat_the_reference(tmp_path):
     before = (EXP.parent / "panosuncg" / "weights" / "full.safetensors").read_bytes()
     assert ship.main(["full", "--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "records")]) == 2
     assert (EXP.parent / "panosuncg" / "weights" / "full.safetensors").read_bytes() == before
+
+
+def test_reference_scores_are_cached_and_leave_no_submission_behind(tmp_path):
+    """Two rows started together both score the reference: each writes its own temporary
+    submission, so neither deletes the other's; the cache is reused by the second call."""
+    from panosuncg.testing import write_room_dataset
+
+    run = _load("run")
+    data = write_room_dataset(tmp_path / "data", frames=4, height=16)
+    runs = tmp_path / "runs"
+    ref = run.reference_scores(data, runs)
+    assert set(ref["depth"]) == set(DEPTH) and 0 < ref["depth"]["abs_rel"] < 1
+    assert [p.name for p in runs.iterdir()] == ["reference.json"]
+    (runs / "reference.json").write_text(json.dumps({**ref, "depth": {**ref["depth"], "abs_rel": 7.0}}))
+    assert run.reference_scores(data, runs)["depth"]["abs_rel"] == 7.0  # read from the cache
