@@ -261,9 +261,10 @@ class _DaskRunner:
 
 
 def default_workers(cores: int | None = None) -> int:
-    """LocalCluster size for this machine: one worker per 2 cores (at least one)."""
-    cores = cores or os.cpu_count() or 1
-    return max(1, cores // 2)
+    """LocalCluster size for this machine: one single-threaded worker per core. Scene
+    generation, planning and each frame's kernel tracing are Python on one thread, so a
+    second process keeps the second core busy (docs/build.md: 1.39x on 2 cores)."""
+    return max(1, cores or os.cpu_count() or 1)
 
 
 def _worker_memory_limit(memory_limit: str | None, workers: int | None, scheduler: str | None) -> int | None:

@@ -307,14 +307,16 @@ class FrameRenderer:
         settings: :class:`RenderSettings`.
         threads: OIDN threads (Dr.Jit threads are per process, see
             :func:`panosuncg.dataset.build.configure_threads`).
-        freeze: run the per-frame kernels under ``dr.freeze`` (removes ~60-80 ms of
-            Python tracing per Mitsuba call; off only to debug).
+        freeze: run the per-frame kernels under ``dr.freeze`` (saves the Python tracing of
+            each call). Off by default: with Dr.Jit 1.5.0 replays of the recorded kernels
+            returned wrong radiance on generated homes after a few frames (a frame then
+            depends on the ones rendered before it; docs/design/rendering.md). For benchmarks.
         guide_offsets: sub-pixel positions of the denoiser's guide rays (``GUIDE_OFFSETS``);
             fixed for the renderer's life (the frozen guides kernel records them).
     """
 
     def __init__(self, scene_dict: Mapping, shape_labels: Mapping[str, tuple[int, int]],
-                 settings: RenderSettings | None = None, threads: int | None = None, freeze: bool = True,
+                 settings: RenderSettings | None = None, threads: int | None = None, freeze: bool = False,
                  guide_offsets: Sequence[tuple[float, float]] = GUIDE_OFFSETS):
         mi = self.mi = mitsuba()
         import drjit as dr
@@ -379,9 +381,9 @@ class FrameRenderer:
         self._pixel_centres = mi.Point2f((mi.Float(idx % fw) + 0.5) / fw, (mi.Float(idx // fw) + 0.5) / fh)
         dr.eval(self._pixel_centres)
 
-    # The three kernels of a frame. They run under dr.freeze: the first frame traces and
-    # compiles them, later frames replay the recorded kernels with the new pose and seed as
-    # inputs (no re-tracing, no recompilation; see ``n_recordings``).
+    # The three kernels of a frame. Each frame traces them again; the compiled kernels come
+    # from Dr.Jit's cache (no recompilation). Under ``freeze`` later frames replay recorded
+    # kernels instead (see ``recordings``).
 
     def _geometry_kernel(self, scene, surfaces, origin, rot, p):
         mi, dr = self.mi, self.dr

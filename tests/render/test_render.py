@@ -287,7 +287,7 @@ def test_srgb8_records_once_whatever_the_input_alignment(box_room_scene):
     aligned and unaligned inputs, so the renderer aligns them (else a second recording
     happened at a random frame)."""
     d, labels, _ = box_room_scene
-    r = FrameRenderer(d, labels, RenderSettings(height=8, spp=1, denoise=False, modalities=("rgb",)))
+    r = FrameRenderer(d, labels, RenderSettings(height=8, spp=1, denoise=False, modalities=("rgb",)), freeze=True)
     img = np.random.default_rng(0).random((8, 16, 3), dtype=np.float32)
     buf = np.empty(img.size + 64, np.float32)
     ref = r.srgb8(img)
@@ -469,12 +469,32 @@ def test_rgb_kernel_of_a_textured_scene_is_recorded_once():
     scene = generate_scene(0, load_preset("tiny"))
     poses = plan_trajectories(scene, 1, 0, TrajectoryConfig(frames=6, min_frames=5))[0].T_wc
     d = to_mitsuba(scene)
-    r = FrameRenderer(d, shape_labels(d), RenderSettings(height=16, spp=2))
+    r = FrameRenderer(d, shape_labels(d), RenderSettings(height=16, spp=2), freeze=True)
     counts = []
     for i, T in enumerate(poses[:5]):
         r.render(T, i)
         counts.append(r.recordings["rgb"])
     assert counts[-1] is not None and counts[-1] == counts[-3]  # replayed, no new recordings
+
+
+def test_a_frame_does_not_depend_on_the_frames_rendered_before_it():
+    """A build renders a trajectory's frames one after another with one renderer; each must
+    equal the same frame rendered by a fresh renderer. Under ``dr.freeze`` (the default
+    until 2026-12-24) this home's radiance went wrong from the third frame on, by up to
+    +60 % in the image mean, and builds with different worker counts differed."""
+    from panosuncg.render.renderer import frame_seed
+    from panosuncg.scenes import generate_scene, load_preset, shape_labels, to_mitsuba
+    from panosuncg.trajectories import TrajectoryConfig, plan_trajectories
+
+    scene = generate_scene(1001, load_preset("apartment"))
+    poses = plan_trajectories(scene, 1, 1001, TrajectoryConfig(frames=24))[0].T_wc
+    d = to_mitsuba(scene)
+    s = RenderSettings(height=64, spp=8, max_depth=4, rr_depth=5, modalities=("rgb", "depth"))
+    r = FrameRenderer(d, shape_labels(d), s)
+    seq = [r.trace(poses[i], frame_seed(7, i)).color for i in range(8)]
+    for i in (2, 5, 7):
+        fresh = FrameRenderer(d, shape_labels(d), s).trace(poses[i], frame_seed(7, i)).color
+        np.testing.assert_array_equal(seq[i], fresh, err_msg=f"frame {i}")
 
 
 def test_denoising_does_not_import_torch():
