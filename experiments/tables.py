@@ -9,7 +9,8 @@ never moves, on the same test trajectories) beside every RPE, at consecutive fra
 at the row's training stride; rows whose warp used (noisy) ground-truth poses are marked
 ``†``: their PoseNet was never trained, so their RPE is that of an untrained network. The
 training table gives the steps, the wall time, the machine and the validation AbsRel at
-half and at the end of training (the learning curve has flattened when these agree).
+half and at the end of training (the learning curve has flattened when these agree). The
+last section compares, pair by pair, the paper's order of its rows with ours.
 """
 
 from __future__ import annotations
@@ -110,6 +111,36 @@ def training_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -
     return "\n".join(lines)
 
 
+# The paper's published figures (ACCV 2018, Tables 1 and 2), only to compare orderings.
+PAPER_ABS_REL = {"full": 0.337, "no_pose_consistency": 0.418, "equi": 0.395, "pose_gt": 0.254, "noisy_pose_gt": 0.283}
+PAPER_RPE = {"full": (6.98, 0.025), "no_pose_consistency": (7.37, 0.039), "single_pose": (7.49, 0.026), "equi": (7.06, 0.025)}
+
+
+def _rel(a: float, b: float) -> str:
+    return "<" if a < b else (">" if a > b else "=")
+
+
+def ordering(recs: dict[str, list[dict]]) -> str:
+    """Every pair of rows the paper and these records both have: the paper's order of the
+    two (AbsRel; RPE-R and RPE-T at consecutive frames) against ours (seed means), and
+    whether they agree. The paper's ties are listed, not judged."""
+    def mean(row: str, get) -> float:
+        return statistics.fmean(get(r) for r in recs[row])
+
+    metrics = [("AbsRel", PAPER_ABS_REL, lambda v: v, lambda r: r["test"]["depth"]["abs_rel"]),
+               ("RPE-R", PAPER_RPE, lambda v: v[0], lambda r: r["test"]["pose"]["consecutive"]["rpe_r"]),
+               ("RPE-T", PAPER_RPE, lambda v: v[1], lambda r: r["test"]["pose"]["consecutive"]["rpe_t"])]
+    lines = ["| metric | rows A, B | paper | ours (seed means) | same order |", "|---|---|---|---|---|"]
+    for name, paper, pick, get in metrics:
+        rows = [k for k in paper if k in recs]
+        for i, a in enumerate(rows):
+            for b in rows[i + 1:]:
+                pa, pb, oa, ob = pick(paper[a]), pick(paper[b]), mean(a, get), mean(b, get)
+                same = "tie in the paper" if pa == pb else ("yes" if _rel(pa, pb) == _rel(oa, ob) else "**no**")
+                lines.append(f"| {name} | {a}, {b} | {pa:g} {_rel(pa, pb)} {pb:g} | {oa:.3f} {_rel(oa, ob)} {ob:.3f} | {same} |")
+    return "\n".join(lines) if len(lines) > 2 else "(no two rows of the paper's tables have records yet)"
+
+
 def render(records: Path, rows_file: Path = HERE / "rows.toml") -> str:
     recs = load_records(records)
     if not recs:
@@ -120,6 +151,10 @@ def render(records: Path, rows_file: Path = HERE / "rows.toml") -> str:
         "## Table 2: relative pose error on the test split", table2(recs, order),
         "† the warp used (noisy) ground-truth poses: PoseNet was not trained, its RPE is an untrained network's.",
         "## Training", training_table(recs, order),
+        "## Orderings against the paper",
+        "Lower is better for all three. The paper's numbers are its Tables 1 and 2 (PanoSUNCG, full resolution); "
+        "only the order of two rows is compared, not the values.",
+        ordering(recs),
     ]) + "\n"
 
 

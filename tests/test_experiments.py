@@ -78,6 +78,20 @@ def test_tables_from_records_only(tmp_path):
         tables.render(tmp_path, EXP / "rows.toml")
 
 
+def test_orderings_against_the_paper_are_computed_from_the_records(tmp_path):
+    tables = _load("tables")
+    for row, abs_rel, rpe_r in (("full", 0.30, 2.0), ("equi", 0.25, 3.0), ("pose_gt", 0.20, 9.0)):
+        (tmp_path / row).mkdir()
+        (tmp_path / row / "seed0.json").write_text(json.dumps(_record(row, 0, abs_rel, rpe_r, pose_gt=row == "pose_gt")))
+    md = tables.render(tmp_path, EXP / "rows.toml").split("## Orderings against the paper")[1]
+    # the paper: full 0.337 < equi 0.395; ours 0.300 > 0.250, so they disagree
+    assert "| AbsRel | full, equi | 0.337 < 0.395 | 0.300 > 0.250 | **no** |" in md
+    assert "| AbsRel | full, pose_gt | 0.337 > 0.254 | 0.300 > 0.200 | yes |" in md
+    assert "| RPE-R | full, equi | 6.98 < 7.06 | 2.000 < 3.000 | yes |" in md
+    assert "| RPE-T | full, equi | 0.025 = 0.025 | 0.010 = 0.010 | tie in the paper |" in md
+    assert "pose_gt" not in md.split("| RPE-R")[1]  # not in the paper's Table 2
+
+
 def test_rpe_delta_of_zero_motion_is_the_motion_over_delta_frames():
     evaluate = _load("evaluate")
     n = 10
