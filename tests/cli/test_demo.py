@@ -23,8 +23,11 @@ def test_demo_runs_the_whole_pipeline(tmp_path):
     for name in ("abs_rel", "sq_rel", "rmse", "rmse_log"):
         assert ours[name] < 0.9 * const[name], name
     for name in ("delta1", "delta2", "delta3"):
-        assert ours[name] >= const[name], name
+        assert ours[name] > const[name], name
     assert ours["delta1"] > const["delta1"] + 0.1
-    assert reports["baseline"]["pose"]["metrics"]["rpe_t"] < 0.5 * reports["reference"]["pose"]["metrics"]["rpe_t"]
+    # ...and camera motion: better than "no motion" in translation and in rotation
+    pose, still = (reports[n]["pose"]["metrics"] for n in ("baseline", "reference"))
+    assert pose["rpe_t"] < 0.5 * still["rpe_t"]
+    assert pose["rpe_r"] < still["rpe_r"]
     assert (out / "preview.png").stat().st_size > 10_000
     assert (out / "REPORT.md").read_text().startswith("# panosuncg demo")
