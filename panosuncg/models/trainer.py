@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import dataclasses
+import io
 import math
 import os
 import time
@@ -107,6 +108,29 @@ def _collate(items: list[dict]) -> dict:
     return out
 
 
+
+def _trim_log(path: Path, step: int) -> None:
+    """Keep only the rows of the CSV log ``path`` up to ``step`` (the one a run resumes
+    from; 0 for a fresh start), the last one of each step, so a resumed or restarted run
+    logs every step once."""
+    if not path.is_file():
+        return
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+        fields = rows[0].keys() if rows else None
+    keep = list({int(r["step"]): r for r in rows if int(r["step"]) <= step}.values())
+    if len(keep) == len(rows):
+        return
+    if not keep:
+        path.unlink()
+        return
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, list(fields), lineterminator="\r\n")
+    w.writeheader()
+    w.writerows(keep)
+    write_text(path, buf.getvalue())
+
+
 class Trainer:
     """One training run of ``cfg`` in ``out_dir`` (default ``cfg.out_dir``).
 
@@ -152,6 +176,8 @@ class Trainer:
         self.elapsed = 0.0
         if resume and ckpt.exists():
             self._load(ckpt)
+        for log in ("train_log.csv", "val_log.csv"):  # rows a stopped run wrote after its checkpoint
+            _trim_log(self.out / log, self.state["step"])
 
     # ------------------------------------------------------------ checkpoints
 

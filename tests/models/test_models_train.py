@@ -78,6 +78,26 @@ def test_resume_continues_exactly(tmp_path):
     assert set(la) <= set(lb) and all(la[k] == pytest.approx(lb[k]) for k in la)
 
 
+def test_a_restarted_run_logs_every_step_once(tmp_path):
+    """A run stopped after its last checkpoint has logged steps beyond it; resuming (or
+    starting again without a checkpoint) must not log those steps a second time."""
+    cfg = tiny(max_steps=6, ckpt_every=2, log_every=1)
+    Trainer(cfg, tmp_path / "a").train(progress=False)
+    Trainer(cfg, tmp_path / "b").train(max_steps=3, progress=False)  # checkpoint at step 3
+    log = tmp_path / "b" / "train_log.csv"
+    rows = log.read_text().splitlines()
+    log.write_text("\n".join([*rows, *(f"{k}," + r.split(",", 1)[1] for k, r in ((4, rows[-1]), (5, rows[-1])))]) + "\n")
+    Trainer(cfg, tmp_path / "b", resume=True).train(progress=False)
+    with open(log) as f:
+        steps = [int(r["step"]) for r in csv.DictReader(f)]
+    assert steps == [1, 2, 3, 4, 5, 6]
+    assert _losses(tmp_path / "b") == pytest.approx(_losses(tmp_path / "a"))
+    # no checkpoint at all (stopped before the first): a fresh start, fresh logs
+    (tmp_path / "b" / "checkpoint.pt").unlink()
+    Trainer(cfg, tmp_path / "b", resume=True).train(max_steps=2, progress=False)
+    assert list(_losses(tmp_path / "b")) == [1, 2]
+
+
 def test_incremental_training_doubles_the_subset(tmp_path):
     cfg = tiny(max_steps=16, incremental={"start_batches": 1, "gamma": 10.0})  # every epoch qualifies
     tr = Trainer(cfg, tmp_path / "run")
