@@ -1,6 +1,6 @@
 """Tables 1 and 2 (Markdown) from the committed run records only, no retraining.
 
-    PYTHONPATH=$PWD .venv/bin/python experiments/tables.py [--records experiments/records] [--out experiments/TABLES.md]
+    PYTHONPATH=$PWD .venv/bin/python experiments/tables.py [--records experiments/records] [--out experiments/TABLES.md] [--readme README.md]
 
 Every number comes from ``<records>/<row>/seed<N>.json`` (written by ``run.py``): the mean
 over seeds and, with two or more seeds, the sample standard deviation (``mean ± sd``,
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import sys
 import tomllib
@@ -141,6 +142,36 @@ def ordering(recs: dict[str, list[dict]]) -> str:
     return "\n".join(lines) if len(lines) > 2 else "(no two rows of the paper's tables have records yet)"
 
 
+def readme_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -> str:
+    """The main rows in brief for README: AbsRel, δ<1.25 and consecutive-frame RPE, with the
+    constant-depth / zero-motion reference first."""
+    lines = ["| Method | seeds | AbsRel | δ<1.25 | RPE-T (m) | RPE-R (°) |", "|---|---|---|---|---|---|"]
+    any_rec = next(r for rs in recs.values() for r in rs)
+    zero = any_rec["test"]["pose"]["zero_motion"]["consecutive"]
+    lines.append(f"| constant depth, zero motion | - | {any_rec['reference']['abs_rel']:.3f} | "
+                 f"{any_rec['reference']['delta1']:.3f} | {zero['rpe_t']:.4f} | {zero['rpe_r']:.2f} |")
+    for row, spec in order:
+        if spec.get("group") != "main":
+            continue
+        rs = recs[row]
+        label = rs[0].get("label", row) + (" †" if rs[0].get("pose_gt") else "")
+        cells = [_fmt([r["test"]["depth"]["abs_rel"] for r in rs], 3), _fmt([r["test"]["depth"]["delta1"] for r in rs], 3),
+                 _fmt([r["test"]["pose"]["consecutive"]["rpe_t"] for r in rs], 4),
+                 _fmt([r["test"]["pose"]["consecutive"]["rpe_r"] for r in rs], 2)]
+        lines.append(f"| {label} | {len(rs)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+README_MARK = re.compile(r"(<!-- experiments:table:readme:begin -->\n)(.*?)(<!-- experiments:table:readme:end -->)", re.S)
+
+
+def update_readme(text: str, records: Path, rows_file: Path = HERE / "rows.toml") -> str:
+    """``text`` with the block between the README markers replaced by :func:`readme_table`."""
+    recs = load_records(records)
+    block = readme_table(recs, _order(rows_file, recs)) + "\n"
+    return README_MARK.sub(lambda m: m.group(1) + block + m.group(3), text)
+
+
 def render(records: Path, rows_file: Path = HERE / "rows.toml") -> str:
     recs = load_records(records)
     if not recs:
@@ -163,8 +194,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--records", type=Path, default=HERE / "records")
     ap.add_argument("--rows", type=Path, default=HERE / "rows.toml")
     ap.add_argument("--out", type=Path, help="write the Markdown here (default: stdout)")
+    ap.add_argument("--readme", type=Path, help="also refresh the results block of this README")
     args = ap.parse_args(argv)
     text = render(args.records, args.rows)
+    if args.readme:
+        args.readme.write_text(update_readme(args.readme.read_text(encoding="utf-8"), args.records, args.rows),
+                               encoding="utf-8")
     if args.out:
         args.out.write_text(text, encoding="utf-8")
     else:

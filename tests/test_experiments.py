@@ -137,3 +137,15 @@ def test_reference_scores_are_cached_and_leave_no_submission_behind(tmp_path):
     assert [p.name for p in runs.iterdir()] == ["reference.json"]
     (runs / "reference.json").write_text(json.dumps({**ref, "depth": {**ref["depth"], "abs_rel": 7.0}}))
     assert run.reference_scores(data, runs)["depth"]["abs_rel"] == 7.0  # read from the cache
+
+
+def test_committed_tables_and_readme_block_are_the_generated_ones():
+    """experiments/TABLES.md and README's results block are experiments/tables.py's output
+    for the committed records: a number cannot be edited by hand or drift from its record."""
+    tables = _load("tables")
+    records = EXP / "records"
+    assert (EXP / "TABLES.md").read_text(encoding="utf-8") == tables.render(records, EXP / "rows.toml"), \
+        "run experiments/tables.py --out experiments/TABLES.md --readme README.md"
+    readme = (EXP.parent / "README.md").read_text(encoding="utf-8")
+    assert "<!-- experiments:table:readme:begin -->\n|" in readme
+    assert tables.update_readme(readme, records, EXP / "rows.toml") == readme
