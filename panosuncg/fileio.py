@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import tempfile
 from collections.abc import Iterator
@@ -190,7 +191,21 @@ def linear_to_srgb8(rgb: np.ndarray) -> np.ndarray:
     return np.round(s * 255.0).astype(np.uint8)
 
 
+def _srgb8_table() -> np.ndarray:
+    s = [i / 255.0 for i in range(256)]
+    return np.array([v / 12.92 if v <= 0.04045 else math.pow((v + 0.055) / 1.055, 2.4) for v in s], np.float32)
+
+
+_SRGB8_LINEAR = _srgb8_table()
+
+
 def srgb8_to_linear(img: np.ndarray) -> np.ndarray:
-    """8-bit sRGB [..., 3] -> linear float32 in [0, 1]."""
-    s = img.astype(np.float32) / 255.0
-    return np.where(s <= 0.04045, s / 12.92, ((s + 0.055) / 1.055) ** 2.4).astype(np.float32)
+    """8-bit sRGB [..., 3] (uint8) -> linear float32 in [0, 1].
+
+    A table made in float64 by Python's ``math``: numpy's float32 ``power`` takes SIMD
+    kernels that differ in the last bits between AVX2 and AVX-512 machines, which made
+    generated scenes (their light levels) differ between them."""
+    img = np.asarray(img)
+    if img.dtype != np.uint8:
+        raise TypeError(f"srgb8_to_linear takes uint8 sRGB, got {img.dtype}")
+    return _SRGB8_LINEAR[img]

@@ -79,6 +79,12 @@ def test_image_round_trips(tmp_path):
     assert np.array_equal(fileio.read_png(tmp_path / "c.png"), rgb)
     lin = fileio.srgb8_to_linear(rgb)
     assert np.array_equal(fileio.linear_to_srgb8(lin), rgb)
+    # the table is the float64 curve rounded once to float32, whatever numpy's SIMD kernels
+    s = np.arange(256) / 255.0
+    exact = np.where(s <= 0.04045, s / 12.92, ((s + 0.055) / 1.055) ** 2.4)
+    np.testing.assert_array_equal(fileio.srgb8_to_linear(np.arange(256, dtype=np.uint8)), exact.astype(np.float32))
+    with pytest.raises(TypeError, match="uint8"):
+        fileio.srgb8_to_linear(lin)
 
 
 def test_truncated_exr_is_one_clear_error(tmp_path):

@@ -20,7 +20,7 @@ from panosuncg.scenes.materials import Material, MaterialLibrary, Slot, floor_sl
 from panosuncg.scenes.model import Door, Room, SceneObject, Window, make_object
 
 GENERATOR = "panosuncg.scenes.procedural"
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 DEFAULT_PRESET = "apartment"
 # The libraries whose arithmetic shapes a generated scene (RNG, polygons, booleans,
 # triangulation, textures): another version of one may give other arrays for a seed.
