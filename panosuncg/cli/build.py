@@ -10,7 +10,7 @@ import click
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Dataset folder (SPEC section 5 layout).")
 @click.option("--resume", is_flag=True, help="Finish an interrupted build (keeps finished files; same manifest).")
 @click.option("--workers", type=click.IntRange(0), default=None,
-              help="Local Dask worker processes (default: one per core; 0 = no Dask, run here).")
+              help="Local Dask worker processes (default: one per core up to 128-row frames, else one per 2 cores; 0 = no Dask, run here).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run on an existing Dask cluster, e.g. tcp://host:8786 (workers must see --out).")
 @click.option("--threads", type=click.IntRange(1), default=None, help="Dr.Jit threads per worker (default: cores / workers).")

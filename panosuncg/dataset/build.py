@@ -260,11 +260,14 @@ class _DaskRunner:
             self.cluster.close()
 
 
-def default_workers(cores: int | None = None) -> int:
-    """LocalCluster size for this machine: one single-threaded worker per core. Scene
-    generation, planning and each frame's kernel tracing are Python on one thread, so a
-    second process keeps the second core busy (docs/build.md: 1.39x on 2 cores)."""
-    return max(1, cores or os.cpu_count() or 1)
+def default_workers(height: int, cores: int | None = None) -> int:
+    """LocalCluster size for frames of ``height`` rows on this machine. Up to 128 rows, one
+    single-threaded worker per core: scene generation, planning and each frame's kernel
+    tracing are Python on one thread, and a second process keeps the second core busy
+    (1.39x on 2 cores at 64 rows). Above, one worker per 2 cores, whose Dr.Jit pool uses
+    both (a second worker was slower at 512 rows); docs/build.md."""
+    cores = cores or os.cpu_count() or 1
+    return max(1, cores if height <= 128 else cores // 2)
 
 
 def _worker_memory_limit(memory_limit: str | None, workers: int | None, scheduler: str | None) -> int | None:
@@ -301,7 +304,7 @@ def _make_runner(workers: int | None, scheduler: str | None, retries: int, threa
         except (OSError, TimeoutError) as exc:
             raise PanosuncgError(f"cannot connect to Dask scheduler {scheduler}: {exc}") from None
         return _DaskRunner(client, retries), threads
-    n = workers or default_workers(cores)
+    n = workers or max(1, cores // 2)
     per = threads or max(1, cores // n)
     env = {k: str(per) for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
     with dask.config.set({"distributed.nanny.pre-spawn-environ": env, "distributed.worker.daemon": False}):
@@ -583,7 +586,9 @@ def build(
     """
     out = Path(out).resolve()
     limit = _worker_memory_limit(memory_limit, workers, scheduler)
-    processes = 1 if scheduler is not None or workers == 0 else workers or default_workers()
+    if scheduler is None and workers is None:
+        workers = default_workers(config.render.height)
+    processes = 1 if scheduler is not None or workers == 0 else workers
     check_resources(config, out, processes, limit, resume)
     with build_lock(out), stop_on_signals():
         return _build(config, out, resume, workers, scheduler, threads, on_progress, limit)
