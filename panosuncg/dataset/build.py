@@ -291,7 +291,8 @@ def _worker_memory_limit(memory_limit: str | None, workers: int | None, schedule
 
 def _make_runner(workers: int | None, scheduler: str | None, retries: int, threads: int | None,
                  memory_limit: int | None = None):
-    """(runner, Dr.Jit threads per task); ``memory_limit`` in bytes per local worker."""
+    """(runner, Dr.Jit threads per task); ``workers`` >= 1 local processes unless ``scheduler``
+    is given or it is 0 (in this process); ``memory_limit`` in bytes per local worker."""
     cores = os.cpu_count() or 1
     if scheduler is None and workers == 0:
         return _SerialRunner(retries, threads), threads
@@ -304,7 +305,7 @@ def _make_runner(workers: int | None, scheduler: str | None, retries: int, threa
         except (OSError, TimeoutError) as exc:
             raise PanosuncgError(f"cannot connect to Dask scheduler {scheduler}: {exc}") from None
         return _DaskRunner(client, retries), threads
-    n = workers or max(1, cores // 2)
+    n = workers  # resolved by build() (default_workers)
     per = threads or max(1, cores // n)
     env = {k: str(per) for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
     with dask.config.set({"distributed.nanny.pre-spawn-environ": env, "distributed.worker.daemon": False}):

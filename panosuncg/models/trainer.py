@@ -116,8 +116,8 @@ def _trim_log(path: Path, step: int) -> None:
     if not path.is_file():
         return
     with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-        fields = rows[0].keys() if rows else None
+        reader = csv.DictReader(f)
+        rows, fields = list(reader), reader.fieldnames
     keep = list({int(r["step"]): r for r in rows if int(r["step"]) <= step}.values())
     if len(keep) == len(rows):
         return
@@ -125,7 +125,7 @@ def _trim_log(path: Path, step: int) -> None:
         path.unlink()
         return
     buf = io.StringIO()
-    w = csv.DictWriter(buf, list(fields), lineterminator="\r\n")
+    w = csv.DictWriter(buf, fields, lineterminator="\r\n")
     w.writeheader()
     w.writerows(keep)
     write_text(path, buf.getvalue())
