@@ -8,8 +8,9 @@ Measures, on a generated scene and a planned trajectory:
   one before it written on background threads while the next one traces), as seconds
   per frame of the loop after two warm-up frames;
 - a bare ``mi.render`` of the same frame (same scene, sensor, path integrator and spp),
-  as a user calls it (traced every call) and under ``dr.freeze`` (as the pipeline runs
-  its kernels), each in a loop over the poses alternating with the pipelined loop, and
+  as a user calls it and as the pipeline runs it (both traced every call) and under
+  ``dr.freeze`` (kept for comparison: the pipeline no longer freezes, see
+  docs/design/rendering.md), each in a loop over the poses alternating with the pipelined loop, and
   the pipeline's overhead over both;
 - peak resident memory of the process;
 - optionally (``--dask``) a small build with 1 and 2 Dask workers (frames/s);

@@ -12,9 +12,10 @@ trajectories by default) and a relative-scale submission (.npy), times
   every file, pixel checks, the 24 per-image depth metrics, breakdowns, RPE/ATE;
 
 checks that the seven shared metrics agree, prints both times and their ratio, and
-deletes the data. To keep disk use and generation time small, ``--unique`` distinct
-frames are rendered and hard-linked under all ``--frames`` names: every frame is
-still opened, decoded and scored separately, but reads come from the page cache.
+deletes the data. To keep generation time small, ``--unique`` distinct frames are made:
+the ground truth's are hard-linked under all ``--frames`` names, the submission's copied
+(``score`` refuses hard-linked submission files; 8.4 GB at the defaults). Every frame is
+still opened, decoded and scored separately; reads come from the page cache.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ MIN_DEPTH, MAX_DEPTH = 1e-3, 10.0
 
 
 def build(root: Path, frames: int, unique: int, height: int, scenes: int, trajs: int) -> None:
-    """GT dataset and submission under ``root``; ``unique`` distinct frames hard-linked."""
+    """GT dataset (``unique`` distinct frames, hard-linked) and submission (copies) under ``root``."""
     pool = root / "pool"
     pool.mkdir(parents=True)
     rng = np.random.default_rng(0)
@@ -68,7 +69,7 @@ def build(root: Path, frames: int, unique: int, height: int, scenes: int, trajs:
                 (root / d / key / "depth").mkdir(parents=True, exist_ok=True)
             for i in range(per):
                 os.link(pool / f"{n % unique}.exr", root / "gt" / key / "depth" / f"{i:06d}.exr")
-                os.link(pool / f"{n % unique}.npy", root / "sub" / key / "depth" / f"{i:06d}.npy")
+                shutil.copyfile(pool / f"{n % unique}.npy", root / "sub" / key / "depth" / f"{i:06d}.npy")
                 n += 1
     splits = {"train": [], "val": [], "test": [f"scene_{s:05d}" for s in range(scenes)]}
     write_json(root / "gt" / "dataset.json", {"schema": 1, "splits": splits, "trajectories": table, "files": {}})
@@ -116,7 +117,7 @@ def main() -> None:
     args = ap.parse_args()
 
     du = shutil.disk_usage(args.dir)
-    need = args.unique * (4 * args.height * 2 * args.height) * 2 + (256 << 20)
+    need = (args.unique + args.frames) * (4 * args.height * 2 * args.height) + (256 << 20)
     print(f"disk free in {args.dir}: {du.free / 2**30:.1f} GiB, need about {need / 2**30:.2f} GiB")
     if du.free < 2 * need:
         raise SystemExit("not enough disk space")
