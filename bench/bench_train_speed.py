@@ -183,6 +183,9 @@ def main() -> None:
         figures={"cube_nchw_s_per_step": (rows["cube/nchw"]["s_per_step"], "s"),
                  "pinhole_nchw_s_per_step": (rows["pinhole/nchw"]["s_per_step"], "s"),
                  "cube_channels_last_s_per_step": (rows["cube/channels_last"]["s_per_step"], "s"),
+                 "cube_channels_last_steps_per_s": (rows["cube/channels_last"]["steps_per_s"], "steps/s"),
+                 "cube_channels_last_s_per_epoch": (rows["cube/channels_last"]["s_per_epoch"], "s"),
+                 "pinhole_nchw_steps_per_s": (rows["pinhole/nchw"]["steps_per_s"], "steps/s"),
                  **{f"{k.replace('/', '_')}_cpu_s_per_step": (rows[k]["cpu_s_per_step"], "s")
                     for k in ("cube/nchw", "cube/channels_last", "pinhole/nchw")},
                  "cube_over_pinhole_wall": (ratio["channels_last"], "x"),

@@ -74,11 +74,19 @@ def test_committed_tables_equal_the_generated_ones():
 
 def test_a_changed_record_changes_the_table():
     recs = record.load_records()
-    key = next(iter(k for k, _, _, _ in tables.TABLES["readme-render"]["rows"]))
-    before = tables.render_table("readme-render", recs)
-    fig = tables.TABLES["readme-render"]["rows"][0][1]
+    key = next(iter(k for k, _, _, _ in tables.TABLES["readme-perf"]["rows"]))
+    before = tables.render_table("readme-perf", recs)
+    fig = tables.TABLES["readme-perf"]["rows"][0][1]
     recs[f"{key}.json"].figures[fig].value += 1.0
-    assert tables.render_table("readme-render", recs) != before
+    assert tables.render_table("readme-perf", recs) != before
     assert tables.fmt(0.856, "s") == "0.856 s" and tables.fmt(30604.1, "triangles") == "30,604"
     assert tables.fmt(6.54, "x") == "6.5x" and tables.fmt(0.1, "s") == "0.100 s" and tables.fmt(0, "frames") == "0"
     assert tables.fmt(14.0, "s") == "14.0 s"
+
+
+def test_a_short_table_names_its_records_and_links_the_folder():
+    recs = record.load_records()
+    text = tables.render_table("readme-perf", recs)
+    assert "Records in [bench/results/](bench/results/): `render_apartment_512`" in text
+    assert ".json)" not in text
+    assert ".json)" in tables.render_table("render-frame", recs)
