@@ -123,22 +123,31 @@ def _rel(a: float, b: float) -> str:
 
 def ordering(recs: dict[str, list[dict]]) -> str:
     """Every pair of rows the paper and these records both have: the paper's order of the
-    two (AbsRel; RPE-R and RPE-T at consecutive frames) against ours (seed means), and
-    whether they agree. The paper's ties are listed, not judged."""
+    two (AbsRel; RPE-R and RPE-T at consecutive frames) against ours (seed means), whether
+    they agree, and whether our means differ by more than the two sample sds together
+    ("-" while a row has one seed). The paper's ties are listed, not judged."""
     def mean(row: str, get) -> float:
         return statistics.fmean(get(r) for r in recs[row])
+
+    def apart(a: str, b: str, get) -> str:
+        if min(len(recs[a]), len(recs[b])) < 2:
+            return "-"
+        sd = statistics.stdev(get(r) for r in recs[a]) + statistics.stdev(get(r) for r in recs[b])
+        return "yes" if abs(mean(a, get) - mean(b, get)) > sd else "no"
 
     metrics = [("AbsRel", PAPER_ABS_REL, lambda v: v, lambda r: r["test"]["depth"]["abs_rel"]),
                ("RPE-R", PAPER_RPE, lambda v: v[0], lambda r: r["test"]["pose"]["consecutive"]["rpe_r"]),
                ("RPE-T", PAPER_RPE, lambda v: v[1], lambda r: r["test"]["pose"]["consecutive"]["rpe_t"])]
-    lines = ["| metric | rows A, B | paper | ours (seed means) | same order |", "|---|---|---|---|---|"]
+    lines = ["| metric | rows A, B | paper | ours (seed means) | same order | apart by > sd A + sd B |",
+             "|---|---|---|---|---|---|"]
     for name, paper, pick, get in metrics:
         rows = [k for k in paper if k in recs]
         for i, a in enumerate(rows):
             for b in rows[i + 1:]:
                 pa, pb, oa, ob = pick(paper[a]), pick(paper[b]), mean(a, get), mean(b, get)
                 same = "tie in the paper" if pa == pb else ("yes" if _rel(pa, pb) == _rel(oa, ob) else "**no**")
-                lines.append(f"| {name} | {a}, {b} | {pa:g} {_rel(pa, pb)} {pb:g} | {oa:.3f} {_rel(oa, ob)} {ob:.3f} | {same} |")
+                lines.append(f"| {name} | {a}, {b} | {pa:g} {_rel(pa, pb)} {pb:g} | {oa:.3f} {_rel(oa, ob)} {ob:.3f} | {same} "
+                             f"| {apart(a, b, get)} |")
     return "\n".join(lines) if len(lines) > 2 else "(no two rows of the paper's tables have records yet)"
 
 
@@ -184,7 +193,8 @@ def render(records: Path, rows_file: Path = HERE / "rows.toml") -> str:
         "## Training", training_table(recs, order),
         "## Orderings against the paper",
         "Lower is better for all three. The paper's numbers are its Tables 1 and 2 (PanoSUNCG, full resolution); "
-        "only the order of two rows is compared, not the values.",
+        "only the order of two rows is compared, not the values. The last column asks whether our two means "
+        "differ by more than their sample sds together: a rough guide with 2-3 seeds, not a test.",
         ordering(recs),
     ]) + "\n"
 

@@ -85,11 +85,18 @@ def test_orderings_against_the_paper_are_computed_from_the_records(tmp_path):
         (tmp_path / row / "seed0.json").write_text(json.dumps(_record(row, 0, abs_rel, rpe_r, pose_gt=row == "pose_gt")))
     md = tables.render(tmp_path, EXP / "rows.toml").split("## Orderings against the paper")[1]
     # the paper: full 0.337 < equi 0.395; ours 0.300 > 0.250, so they disagree
-    assert "| AbsRel | full, equi | 0.337 < 0.395 | 0.300 > 0.250 | **no** |" in md
-    assert "| AbsRel | full, pose_gt | 0.337 > 0.254 | 0.300 > 0.200 | yes |" in md
-    assert "| RPE-R | full, equi | 6.98 < 7.06 | 2.000 < 3.000 | yes |" in md
-    assert "| RPE-T | full, equi | 0.025 = 0.025 | 0.010 = 0.010 | tie in the paper |" in md
+    assert "| AbsRel | full, equi | 0.337 < 0.395 | 0.300 > 0.250 | **no** | - |" in md
+    assert "| AbsRel | full, pose_gt | 0.337 > 0.254 | 0.300 > 0.200 | yes | - |" in md
+    assert "| RPE-R | full, equi | 6.98 < 7.06 | 2.000 < 3.000 | yes | - |" in md
+    assert "| RPE-T | full, equi | 0.025 = 0.025 | 0.010 = 0.010 | tie in the paper | - |" in md
     assert "pose_gt" not in md.split("| RPE-R")[1]  # not in the paper's Table 2
+    # second seeds: full 0.30/0.32 (sd 0.014) against equi 0.25/0.26 (sd 0.007) are apart;
+    # against pose_gt 0.20/0.40 (sd 0.14) they are not
+    for row, abs_rel in (("full", 0.32), ("equi", 0.26), ("pose_gt", 0.40)):
+        (tmp_path / row / "seed1.json").write_text(json.dumps(_record(row, 1, abs_rel, 2.0, pose_gt=row == "pose_gt")))
+    md = tables.render(tmp_path, EXP / "rows.toml").split("## Orderings against the paper")[1]
+    assert "| AbsRel | full, equi | 0.337 < 0.395 | 0.310 > 0.255 | **no** | yes |" in md
+    assert "| AbsRel | full, pose_gt | 0.337 > 0.254 | 0.310 > 0.300 | yes | no |" in md
 
 
 def test_rpe_delta_of_zero_motion_is_the_motion_over_delta_frames():
