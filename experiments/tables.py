@@ -135,18 +135,18 @@ def ordering(recs: dict[str, list[dict]]) -> str:
         sd = statistics.stdev(get(r) for r in recs[a]) + statistics.stdev(get(r) for r in recs[b])
         return "yes" if abs(mean(a, get) - mean(b, get)) > sd else "no"
 
-    metrics = [("AbsRel", PAPER_ABS_REL, lambda v: v, lambda r: r["test"]["depth"]["abs_rel"]),
-               ("RPE-R", PAPER_RPE, lambda v: v[0], lambda r: r["test"]["pose"]["consecutive"]["rpe_r"]),
-               ("RPE-T", PAPER_RPE, lambda v: v[1], lambda r: r["test"]["pose"]["consecutive"]["rpe_t"])]
+    metrics = [("AbsRel", PAPER_ABS_REL, lambda v: v, lambda r: r["test"]["depth"]["abs_rel"], 3),
+               ("RPE-R", PAPER_RPE, lambda v: v[0], lambda r: r["test"]["pose"]["consecutive"]["rpe_r"], 3),
+               ("RPE-T", PAPER_RPE, lambda v: v[1], lambda r: r["test"]["pose"]["consecutive"]["rpe_t"], 4)]
     lines = ["| metric | rows A, B | paper | ours (seed means) | same order | apart by > sd A + sd B |",
              "|---|---|---|---|---|---|"]
-    for name, paper, pick, get in metrics:
+    for name, paper, pick, get, digits in metrics:
         rows = [k for k in paper if k in recs]
         for i, a in enumerate(rows):
             for b in rows[i + 1:]:
                 pa, pb, oa, ob = pick(paper[a]), pick(paper[b]), mean(a, get), mean(b, get)
                 same = "tie in the paper" if pa == pb else ("yes" if _rel(pa, pb) == _rel(oa, ob) else "**no**")
-                lines.append(f"| {name} | {a}, {b} | {pa:g} {_rel(pa, pb)} {pb:g} | {oa:.3f} {_rel(oa, ob)} {ob:.3f} | {same} "
+                lines.append(f"| {name} | {a}, {b} | {pa:g} {_rel(pa, pb)} {pb:g} | {oa:.{digits}f} {_rel(oa, ob)} {ob:.{digits}f} | {same} "
                              f"| {apart(a, b, get)} |")
     return "\n".join(lines) if len(lines) > 2 else "(no two rows of the paper's tables have records yet)"
 

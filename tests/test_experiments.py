@@ -88,7 +88,7 @@ def test_orderings_against_the_paper_are_computed_from_the_records(tmp_path):
     assert "| AbsRel | full, equi | 0.337 < 0.395 | 0.300 > 0.250 | **no** | - |" in md
     assert "| AbsRel | full, pose_gt | 0.337 > 0.254 | 0.300 > 0.200 | yes | - |" in md
     assert "| RPE-R | full, equi | 6.98 < 7.06 | 2.000 < 3.000 | yes | - |" in md
-    assert "| RPE-T | full, equi | 0.025 = 0.025 | 0.010 = 0.010 | tie in the paper | - |" in md
+    assert "| RPE-T | full, equi | 0.025 = 0.025 | 0.0100 = 0.0100 | tie in the paper | - |" in md
     assert "pose_gt" not in md.split("| RPE-R")[1]  # not in the paper's Table 2
     # second seeds: full 0.30/0.32 (sd 0.014) against equi 0.25/0.26 (sd 0.007) are apart;
     # against pose_gt 0.20/0.40 (sd 0.14) they are not
