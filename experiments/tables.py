@@ -10,7 +10,8 @@ at the row's training stride; rows whose warp used (noisy) ground-truth poses ar
 ``†``: their PoseNet was never trained, so their RPE is that of an untrained network. The
 training table gives the steps, the wall time, the machine and the validation AbsRel at
 half and at the end of training (the learning curve has flattened when these agree). The
-last section compares, pair by pair, the paper's order of its rows with ours.
+ablation table sets each one-at-a-time ablation against
+``full``; the last section compares, pair by pair, the paper's order of its rows with ours.
 """
 
 from __future__ import annotations
@@ -112,6 +113,39 @@ def training_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -
     return "\n".join(lines)
 
 
+def ablation_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]], base: str = "full") -> str:
+    """One-at-a-time ablations against ``base``: each row's seed mean and its difference from
+    ``base``'s seed mean (AbsRel; RPE-T and RPE-R at consecutive frames; positive = worse
+    without the departure), and which of the three fall outside the range of ``base``'s own
+    seeds, the honest test with one seed per ablation. The paper-faithful row (every
+    departure off) closes the table."""
+    if base not in recs:
+        return f"(no records of `{base}` yet)"
+    metrics = ((lambda r: r["test"]["depth"]["abs_rel"], 3, "AbsRel"),
+               (lambda r: r["test"]["pose"]["consecutive"]["rpe_t"], 4, "RPE-T"),
+               (lambda r: r["test"]["pose"]["consecutive"]["rpe_r"], 3, "RPE-R"))
+    ref = [[get(r) for r in recs[base]] for get, _, _ in metrics]
+    lines = ["| row | seeds | AbsRel | Δ | RPE-T consec. (m) | Δ | RPE-R consec. (deg) | Δ | outside the range of "
+             f"{base}'s {len(recs[base])} seeds |", "|---|---|---|---|---|---|---|---|---|"]
+    base_cells = [c for v, (_, d, _) in zip(ref, metrics, strict=True) for c in (_fmt(v, d), "")]
+    ranges = ", ".join(f"{name} {min(v):.{d}f}-{max(v):.{d}f}" for v, (_, d, name) in zip(ref, metrics, strict=True))
+    lines.append(f"| {recs[base][0].get('label', base)} (all departures on) | {len(recs[base])} | "
+                 + " | ".join(base_cells) + f" | range: {ranges} |")
+    rows = [k for k, spec in order if spec.get("group") == "ablation" and k != base]
+    rows += [k for k in ("paper",) if k in recs]
+    for row in rows:
+        rs = recs[row]
+        cells, outside = [], []
+        for (get, d, name), base_vals in zip(metrics, ref, strict=True):
+            vals = [get(r) for r in rs]
+            m = statistics.fmean(vals)
+            cells += [_fmt(vals, d), f"{round(m - statistics.fmean(base_vals), d) + 0.0:+.{d}f}"]
+            if not min(base_vals) <= m <= max(base_vals):
+                outside.append(name)
+        lines.append(f"| {rs[0].get('label', row)} | {len(rs)} | " + " | ".join(cells) + f" | {', '.join(outside) or '-'} |")
+    return "\n".join(lines)
+
+
 # The paper's published figures (ACCV 2018, Tables 1 and 2), only to compare orderings.
 PAPER_ABS_REL = {"full": 0.337, "no_pose_consistency": 0.418, "equi": 0.395, "pose_gt": 0.254, "noisy_pose_gt": 0.283}
 PAPER_RPE = {"full": (6.98, 0.025), "no_pose_consistency": (7.37, 0.039), "single_pose": (7.49, 0.026), "equi": (7.06, 0.025)}
@@ -191,6 +225,10 @@ def render(records: Path, rows_file: Path = HERE / "rows.toml") -> str:
         "## Table 2: relative pose error on the test split", table2(recs, order),
         "† the warp used (noisy) ground-truth poses: PoseNet was not trained, its RPE is an untrained network's.",
         "## Training", training_table(recs, order),
+        "## Ablations: what each departure buys",
+        "Each row switches one departure of `full` back to the paper's choice (docs/design/baseline.md lists them); "
+        "Δ is its seed mean minus full's (positive: worse without the departure).",
+        ablation_table(recs, order),
         "## Orderings against the paper",
         "Lower is better for all three. The paper's numbers are its Tables 1 and 2 (PanoSUNCG, full resolution); "
         "only the order of two rows is compared, not the values. The last column asks whether our two means "

@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import shutil
 import statistics
 import sys
 from pathlib import Path
@@ -97,6 +98,25 @@ def test_orderings_against_the_paper_are_computed_from_the_records(tmp_path):
     md = tables.render(tmp_path, EXP / "rows.toml").split("## Orderings against the paper")[1]
     assert "| AbsRel | full, equi | 0.337 < 0.395 | 0.310 > 0.255 | **no** | yes |" in md
     assert "| AbsRel | full, pose_gt | 0.337 > 0.254 | 0.310 > 0.300 | yes | no |" in md
+
+
+def test_ablation_table_sets_each_ablation_against_full(tmp_path):
+    tables = _load("tables")
+    for row, seed, abs_rel, rpe_r in (("full", 0, 0.20, 1.0), ("full", 1, 0.22, 1.2), ("abl_l1", 0, 0.30, 1.1),
+                                      ("abl_relu", 0, 0.21, 2.0), ("paper", 0, 0.40, 0.5)):
+        (tmp_path / row).mkdir(exist_ok=True)
+        (tmp_path / row / f"seed{seed}.json").write_text(json.dumps(_record(row, seed, abs_rel, rpe_r)))
+    md = tables.render(tmp_path, EXP / "rows.toml").split("## Ablations")[1].split("## Orderings")[0]
+    lines = [line for line in md.splitlines() if line.startswith("| ")]
+    assert lines[1].startswith("| FULL (all departures on) | 2 | 0.210 ± 0.014 |")
+    assert "range: AbsRel 0.200-0.220" in lines[1]
+    # Δ = row mean - full mean; the last column names the metrics outside full's seed range
+    assert "| ABL_L1 | 1 | 0.300 | +0.090 | 0.0100 | +0.0000 | 1.100 | +0.000 | AbsRel |" in md
+    assert "| ABL_RELU | 1 | 0.210 | +0.000 | 0.0100 | +0.0000 | 2.000 | +0.900 | RPE-R |" in md
+    assert lines[-1].startswith("| PAPER | 1 | 0.400 | +0.190 |")  # the paper-faithful row closes the table
+    shutil.rmtree(tmp_path / "full")
+    md = tables.render(tmp_path, EXP / "rows.toml")
+    assert "(no records of `full` yet)" in md
 
 
 def test_rpe_delta_of_zero_motion_is_the_motion_over_delta_frames():
