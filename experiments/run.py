@@ -33,7 +33,7 @@ sys.path.insert(0, str(HERE.parent / "bench"))
 from machine import machine_info  # noqa: E402  (bench/machine.py)
 
 from panosuncg.errors import PanosuncgError  # noqa: E402
-from panosuncg.fileio import read_json, write_json  # noqa: E402
+from panosuncg.fileio import read_json, sha256_file, write_json  # noqa: E402
 from panosuncg.models.options import dump_config, load_config  # noqa: E402
 from panosuncg.models.predict import predict_dataset  # noqa: E402
 from panosuncg.models.trainer import Trainer  # noqa: E402
@@ -153,7 +153,8 @@ def run_seed(row: str, spec: dict, defaults: dict, seed: int, args: argparse.Nam
         "machine": _machine(),
         "config": cfg.model_dump(mode="json"),
         "dataset": {"path": str(dataset), "name": manifest.get("config", {}).get("name"), "split": "test",
-                    "trajectories": rep.dataset.get("trajectories"), "frames": rep.depth.get("frames_scored")},
+                    "trajectories": rep.dataset.get("trajectories"), "frames": rep.depth.get("frames_scored"),
+                    "manifest_sha256": sha256_file(dataset / "dataset.json")},
         "train": {k: trained.get(k) for k in ("step", "elapsed_s", "steps_per_s", "stopped")},
         "predict_s": predict_s,
         "val_curve": _read_curve(model_dir / "val_log.csv"),
