@@ -348,7 +348,8 @@ class Trainer:
         """Train until ``max_steps`` (total, default cfg.max_steps) or ``max_minutes`` of this call.
 
         Returns:
-            summary ``{"step", "subset", "gamma", "loss", "elapsed_s", "stopped"}``.
+            summary ``{"step", "subset", "gamma", "loss", "elapsed_s", "stopped"}``; ``loss``
+            is the last step's total loss, None when the call ran no step (a finished run).
         """
         from torch.utils.tensorboard import SummaryWriter
         from tqdm import tqdm
@@ -415,4 +416,4 @@ class Trainer:
         self.elapsed += time.perf_counter() - start
         self._save(self.elapsed)
         self.export()
-        return {"step": st["step"], "subset": st["subset"], "gamma": st["gamma"], "loss": last.get("loss", math.nan), "elapsed_s": self.elapsed, "stopped": stopped}
+        return {"step": st["step"], "subset": st["subset"], "gamma": st["gamma"], "loss": last.get("loss"), "elapsed_s": self.elapsed, "stopped": stopped}

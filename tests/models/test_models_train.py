@@ -11,6 +11,7 @@ from click.testing import CliRunner
 from panosuncg import geometry as G
 from panosuncg.cli import cli
 from panosuncg.errors import PanosuncgError
+from panosuncg.fileio import write_json
 from panosuncg.models.options import TrainConfig, dump_config, load_config
 from panosuncg.models.predict import chain_poses, load_model, predict_dataset
 from panosuncg.models.synthetic import SyntheticRoomDataset
@@ -76,6 +77,21 @@ def test_resume_continues_exactly(tmp_path):
         assert torch.equal(v, b["model"][k]), k
     la, lb = _losses(tmp_path / "a"), _losses(tmp_path / "b")
     assert set(la) <= set(lb) and all(la[k] == pytest.approx(lb[k]) for k in la)
+
+
+def test_resuming_a_finished_run_trains_nothing_and_reports_valid_json(tmp_path):
+    """experiments/run.py re-scores finished seeds by resuming them; the summary it writes must
+    be strict JSON (no NaN loss) and the weights must not move."""
+    cfg = tiny(max_steps=2)
+    Trainer(cfg, tmp_path / "a").train(progress=False)
+    before = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    summary = Trainer(cfg, tmp_path / "a", resume=True).train(progress=False)
+    assert summary["step"] == 2 and summary["stopped"] == "max_steps" and summary["loss"] is None
+    write_json(tmp_path / "summary.json", summary)
+    after = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    assert after["state"]["step"] == before["state"]["step"]
+    for k, v in before["model"].items():
+        assert torch.equal(v, after["model"][k]), k
 
 
 def test_a_restarted_run_logs_every_step_once(tmp_path):
