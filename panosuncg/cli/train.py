@@ -27,8 +27,9 @@ def train(config: str, out_dir: str | None, resume: bool, max_steps: int | None,
     trainer = Trainer(cfg, out_dir, resume=resume)
     click.echo(f"training {cfg.variant} on {cfg.dataset} ({len(trainer.data)} snippets, {trainer.device}) -> {trainer.out}", err=True)
     summary = trainer.train(progress=not quiet)
+    loss = "no step run (already finished)" if summary["loss"] is None else f"loss {summary['loss']:.4f}"
     click.echo(
-        f"step {summary['step']} ({summary['stopped']}), loss {summary['loss']:.4f}, subset {summary['subset']}, "
+        f"step {summary['step']} ({summary['stopped']}), {loss}, subset {summary['subset']}, "
         f"{summary['elapsed_s'] / 60:.1f} min total; weights: {trainer.out / 'model.safetensors'}"
     )
 

@@ -173,6 +173,8 @@ def test_cli_train_and_predict_zip(synthetic_dataset, tmp_path):
     runner = CliRunner()
     res = runner.invoke(cli, ["train", "tiny", "--out", str(tmp_path / "run"), "--max-steps", "2", "--quiet"])
     assert res.exit_code == 0, res.output
+    res = runner.invoke(cli, ["train", "tiny", "--out", str(tmp_path / "run"), "--max-steps", "2", "--quiet", "--resume"])
+    assert res.exit_code == 0 and "already finished" in res.output, res.output
     res = runner.invoke(cli, ["predict", str(synthetic_dataset), "--checkpoint", str(tmp_path / "run" / "checkpoint.pt"), "--out", str(tmp_path / "sub.zip"), "--quiet"])
     assert res.exit_code == 0, res.output
     import zipfile
