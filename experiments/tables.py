@@ -116,8 +116,9 @@ def training_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]]) -
 def ablation_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]], base: str = "full") -> str:
     """One-at-a-time ablations against ``base``: each row's seed mean and its difference from
     ``base``'s seed mean (AbsRel; RPE-T and RPE-R at consecutive frames; positive = worse
-    without the departure), and which of the three fall outside the range of ``base``'s own
-    seeds, the honest test with one seed per ablation. The paper-faithful row (every
+    without the departure), and which of the three lie outside the range of ``base``'s own
+    seeds for every seed of the row, on the same side (with one seed: that seed outside; a
+    mean just outside while one seed is inside says nothing). The paper-faithful row (every
     departure off) closes the table."""
     if base not in recs:
         return f"(no records of `{base}` yet)"
@@ -125,8 +126,8 @@ def ablation_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]], b
                (lambda r: r["test"]["pose"]["consecutive"]["rpe_t"], 4, "RPE-T"),
                (lambda r: r["test"]["pose"]["consecutive"]["rpe_r"], 3, "RPE-R"))
     ref = [[get(r) for r in recs[base]] for get, _, _ in metrics]
-    lines = ["| row | seeds | AbsRel | Δ | RPE-T consec. (m) | Δ | RPE-R consec. (deg) | Δ | outside the range of "
-             f"{base}'s {len(recs[base])} seeds |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| row | seeds | AbsRel | Δ | RPE-T consec. (m) | Δ | RPE-R consec. (deg) | Δ | every seed outside the "
+             f"range of {base}'s {len(recs[base])} seeds |", "|---|---|---|---|---|---|---|---|---|"]
     base_cells = [c for v, (_, d, _) in zip(ref, metrics, strict=True) for c in (_fmt(v, d), "")]
     ranges = ", ".join(f"{name} {min(v):.{d}f}-{max(v):.{d}f}" for v, (_, d, name) in zip(ref, metrics, strict=True))
     lines.append(f"| {recs[base][0].get('label', base)} (all departures on) | {len(recs[base])} | "
@@ -140,7 +141,7 @@ def ablation_table(recs: dict[str, list[dict]], order: list[tuple[str, dict]], b
             vals = [get(r) for r in rs]
             m = statistics.fmean(vals)
             cells += [_fmt(vals, d), f"{round(m - statistics.fmean(base_vals), d) + 0.0:+.{d}f}"]
-            if not min(base_vals) <= m <= max(base_vals):
+            if all(v < min(base_vals) for v in vals) or all(v > max(base_vals) for v in vals):
                 outside.append(name)
         lines.append(f"| {rs[0].get('label', row)} | {len(rs)} | " + " | ".join(cells) + f" | {', '.join(outside) or '-'} |")
     return "\n".join(lines)

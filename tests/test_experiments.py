@@ -114,6 +114,12 @@ def test_ablation_table_sets_each_ablation_against_full(tmp_path):
     assert "| ABL_L1 | 1 | 0.300 | +0.090 | 0.0100 | +0.0000 | 1.100 | +0.000 | AbsRel |" in md
     assert "| ABL_RELU | 1 | 0.210 | +0.000 | 0.0100 | +0.0000 | 2.000 | +0.900 | RPE-R |" in md
     assert lines[-1].startswith("| PAPER | 1 | 0.400 | +0.190 |")  # the paper-faithful row closes the table
+    # two seeds: flagged only when both lie outside on the same side, not when the mean does
+    (tmp_path / "abl_relu" / "seed1.json").write_text(json.dumps(_record("abl_relu", 1, 0.17, 1.5)))
+    (tmp_path / "abl_l1" / "seed1.json").write_text(json.dumps(_record("abl_l1", 1, 0.40, 1.1)))
+    md = tables.render(tmp_path, EXP / "rows.toml").split("## Ablations")[1].split("## Orderings")[0]
+    assert "| ABL_RELU | 2 | 0.190 ± 0.028 | -0.020 | 0.0100 ± 0.0000 | +0.0000 | 1.750 ± 0.354 | +0.650 | RPE-R |" in md
+    assert "| ABL_L1 | 2 | 0.350 ± 0.071 | +0.140 | 0.0100 ± 0.0000 | +0.0000 | 1.100 ± 0.000 | +0.000 | AbsRel |" in md
     shutil.rmtree(tmp_path / "full")
     md = tables.render(tmp_path, EXP / "rows.toml")
     assert "(no records of `full` yet)" in md
